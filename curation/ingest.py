@@ -181,16 +181,10 @@ def ingest(
         shown = str(candidate.path)
         if not candidate.explicit and candidate.path.suffix.lower() not in IMAGE_EXTENSIONS:
             report.ignored.append(shown)
-        elif candidate.path.is_dir():
-            report.rejected.append((shown, "is a directory"))
-        elif not candidate.path.exists():
-            report.rejected.append((shown, "no such file" if not candidate.path.is_symlink() else "broken link"))
         else:
             try:
                 info = inspect_image(candidate.path, max_pixels=max_pixels)
-                if info.sha256 in known:
-                    report.duplicates.append((shown, info.sha256[:ITEM_ID_LENGTH]))
-                elif info.sha256 in batch_hashes:
+                if info.sha256 in known or info.sha256 in batch_hashes:
                     report.duplicates.append((shown, info.sha256[:ITEM_ID_LENGTH]))
                 else:
                     meta = meta_rows.get(candidate.key) or meta_rows.get(candidate.path.name)

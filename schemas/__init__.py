@@ -29,7 +29,7 @@ __all__ = [
     "protocol_deviations",
 ]
 
-from schemas.annotation import (  # noqa: E402
+from schemas.annotation import (
     PROTOCOL_VERSION,
     SCENE_ATTRIBUTE_NAMES,
     Annotation,
@@ -44,7 +44,7 @@ from schemas.annotation import (  # noqa: E402
     Submission,
     User,
 )
-from schemas.config import ProjectConfig, iter_settings  # noqa: E402
+from schemas.config import ProjectConfig, iter_settings
 
 __all__ += [
     "PROTOCOL_VERSION",
@@ -63,3 +63,14 @@ __all__ += [
     "User",
     "iter_settings",
 ]
+
+from schemas.records import (  # noqa: E402
+    DIFFICULTY_LEVELS,
+    ConsensusTier,
+    DecisionKind,
+    DifficultyLevel,
+    ResolvedRecord,
+    SplitName,
+)
+
+__all__ += ["DIFFICULTY_LEVELS", "ConsensusTier", "DecisionKind", "DifficultyLevel", "ResolvedRecord", "SplitName"]

@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-from enum import Enum
+from enum import StrEnum
 
 
-class Action(str, Enum):
+class Action(StrEnum):
     """A navigation primitive. The value is the canonical text used in every file and conversation."""
 
     MOVE_FORWARD = "Move forward"
@@ -46,7 +46,7 @@ _TIERS = {
 }
 
 
-class Judgement(str, Enum):
+class Judgement(StrEnum):
     """An annotator's verdict on one action (protocol steps 1 and 2)."""
 
     EXCLUDED = "excluded"  # infeasible (collision, non-drivable ground); for Stop: not needed
@@ -54,7 +54,7 @@ class Judgement(str, Enum):
     COMFORTABLE = "comfortable"  # feasible and keeps a comfortable distance
 
 
-class TrafficSide(str, Enum):
+class TrafficSide(StrEnum):
     """Which side the local walking convention keeps to; decides the default tie order."""
 
     KEEP_RIGHT = "keep_right"

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from datetime import datetime
-from enum import Enum
+from enum import StrEnum
 from typing import Annotated, Any
 
 from pydantic import BaseModel, ConfigDict, Field, StringConstraints, field_validator, model_validator
@@ -15,31 +15,31 @@ PROTOCOL_VERSION = "1"
 """Version of the annotation protocol an annotation was made under (stored with each annotation)."""
 
 
-class Environment(str, Enum):
+class Environment(StrEnum):
     INDOOR = "indoor"
     OUTDOOR = "outdoor"
 
 
-class CrowdDensity(str, Enum):
+class CrowdDensity(StrEnum):
     NONE = "none"
     SPARSE = "sparse"
     MODERATE = "moderate"
     DENSE = "dense"
 
 
-class StaticObstacles(str, Enum):
+class StaticObstacles(StrEnum):
     NONE = "none"
     SOME = "some"
     CLUTTERED = "cluttered"
 
 
-class Role(str, Enum):
+class Role(StrEnum):
     ANNOTATOR = "annotator"
     ADJUDICATOR = "adjudicator"
     MAINTAINER = "maintainer"
 
 
-class AnnotationStatus(str, Enum):
+class AnnotationStatus(StrEnum):
     DRAFT = "draft"
     SUBMITTED = "submitted"
     SKIPPED = "skipped"

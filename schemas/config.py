@@ -25,7 +25,9 @@ class DatabaseSection(_Section):
 
 
 class AssignmentSection(_Section):
-    overlap: int = Field(2, ge=1, le=10, description="Submitted annotations needed per item, from distinct people.")
+    overlap: int = Field(
+        2, ge=1, le=10, description="Submitted annotations needed per item, from distinct people."
+    )
     lease_minutes: float = Field(30, gt=0, description="How long an opened item stays reserved for its annotator.")
 
 
@@ -55,7 +57,9 @@ class QuestionsSection(_Section):
 
 
 class ConsensusSection(_Section):
-    min_jaccard: float = Field(0.5, ge=0, le=1, description="Below this Jaccard of A and B an item is adjudicated.")
+    min_jaccard: float = Field(
+        0.5, ge=0, le=1, description="Below this Jaccard of A and B an item is adjudicated."
+    )
     max_kendall: float = Field(0.2, ge=0, le=1, description="Above this normalised K^(1/2) an item is reviewed.")
     max_symmetric_difference: int = Field(
         2, ge=1, description="At or above this many actions in A xor B an item is reviewed."

@@ -6,9 +6,11 @@ models actually write and says what it could not read instead of guessing silent
 
 from __future__ import annotations
 
+import itertools
 import re
 from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 from pydantic import RootModel, model_validator
 
@@ -114,7 +116,7 @@ class ParseResult:
 def _segments(text: str) -> list[str]:
     text = text.replace("\u2013", "-").replace("\u2014", "-")
     text = re.sub(r"(\d)\.(?=[A-Za-z])", r"\1. ", text)  # "1.Move" -> "1. Move"
-    parts = []
+    parts: list[str] = []
     for chunk in _SEPARATORS.split(text):
         parts.extend(p for p in _NUMBERING.split(" " + chunk + " ") if p.strip())
     return parts
@@ -193,7 +195,7 @@ def full_tie_order(
     return tuple(given) + tuple(a for a in default_tie_order(traffic_side) if a not in given)
 
 
-def _check_judgements(judgements: Mapping[Action | str, Judgement | str]) -> dict[Action, Judgement]:
+def _check_judgements(judgements: Mapping[Any, Any]) -> dict[Action, Judgement]:
     checked = {Action(a): Judgement(j) for a, j in judgements.items()}
     missing = [a.value for a in ACTIONS if a not in checked]
     if missing:
@@ -207,7 +209,7 @@ def protocol_key(action: Action, judgement: Judgement, tie_position: int) -> tup
 
 
 def derive_ranking(
-    judgements: Mapping[Action | str, Judgement | str],
+    judgements: Mapping[Any, Any],
     tie_order: Sequence[Action | str] | None = None,
     traffic_side: TrafficSide | str = TrafficSide.KEEP_RIGHT,
 ) -> Ranking:
@@ -223,9 +225,7 @@ def derive_ranking(
     return Ranking(tuple(kept))
 
 
-def protocol_deviations(
-    ranking: Ranking | Sequence[Action | str], judgements: Mapping[Action | str, Judgement | str]
-) -> list[str]:
+def protocol_deviations(ranking: Ranking | Sequence[Action | str], judgements: Mapping[Any, Any]) -> list[str]:
     """What in ``ranking`` contradicts the judgements (empty when it follows the protocol).
 
     Orders within one comfort class and efficiency tier are free (tie-breaks), so only the set and the
@@ -237,7 +237,7 @@ def protocol_deviations(
     feasible = {a for a, j in checked.items() if j is not Judgement.EXCLUDED}
     problems += [f"{a.value} is feasible but not ranked" for a in ACTIONS if a in feasible and a not in actions]
     ranked = [a for a in actions if a in feasible]
-    for before, after in zip(ranked, ranked[1:], strict=False):
+    for before, after in itertools.pairwise(ranked):
         kb = protocol_key(before, checked[before], 0)[:2]
         ka = protocol_key(after, checked[after], 0)[:2]
         if kb > ka:

@@ -11,9 +11,10 @@ from datetime import datetime
 from typing import Any
 
 from sqlalchemy import Connection, and_, case, delete, exists, func, insert, literal, select, update
-from sqlalchemy.dialects import postgresql, sqlite
 
-from curation.storage.tables import annotation_revisions, annotations, items, leases
+from curation.storage.database import upsert
+from curation.storage.tables import annotation_revisions, items, leases
+from curation.storage.tables import annotations as annotation_table
 from schemas.annotation import PROTOCOL_VERSION, Annotation, AnnotationInput, AnnotationStatus, SceneAttributes
 
 SUBMITTED = AnnotationStatus.SUBMITTED.value
@@ -71,7 +72,9 @@ def row_to_annotation(row: Any) -> Annotation:
 
 def get_row(conn: Connection, item_id: str, annotator: str) -> Any:
     return conn.execute(
-        select(annotations).where(annotations.c.item_id == item_id, annotations.c.annotator == annotator)
+        select(annotation_table).where(
+            annotation_table.c.item_id == item_id, annotation_table.c.annotator == annotator
+        )
     ).first()
 
 
@@ -82,8 +85,8 @@ def get_annotation(conn: Connection, item_id: str, annotator: str) -> Annotation
 
 def get_draft(conn: Connection, item_id: str, annotator: str) -> dict[str, Any] | None:
     row = conn.execute(
-        select(annotations.c.draft_json).where(
-            annotations.c.item_id == item_id, annotations.c.annotator == annotator
+        select(annotation_table.c.draft_json).where(
+            annotation_table.c.item_id == item_id, annotation_table.c.annotator == annotator
         )
     ).first()
     return json.loads(row.draft_json) if row and row.draft_json else None
@@ -96,18 +99,20 @@ def lock_item(conn: Connection, item_id: str) -> bool:
 
 
 def submitted_count(conn: Connection, item_id: str, *, excluding: str | None = None) -> int:
-    query = select(func.count()).where(annotations.c.item_id == item_id, annotations.c.status == SUBMITTED)
+    query = select(func.count()).where(
+        annotation_table.c.item_id == item_id, annotation_table.c.status == SUBMITTED
+    )
     if excluding is not None:
-        query = query.where(annotations.c.annotator != excluding)
+        query = query.where(annotation_table.c.annotator != excluding)
     return conn.execute(query).scalar_one()
 
 
 def open_item_of(conn: Connection, annotator: str, now: datetime) -> str | None:
     """The item this annotator is in the middle of: a live lease or a draft, not yet submitted or skipped."""
     finished = exists().where(
-        annotations.c.item_id == leases.c.item_id,
-        annotations.c.annotator == annotator,
-        annotations.c.status.in_([SUBMITTED, SKIPPED]),
+        annotation_table.c.item_id == leases.c.item_id,
+        annotation_table.c.annotator == annotator,
+        annotation_table.c.status.in_([SUBMITTED, SKIPPED]),
     )
     row = conn.execute(
         select(leases.c.item_id)
@@ -119,9 +124,9 @@ def open_item_of(conn: Connection, annotator: str, now: datetime) -> str | None:
     if row:
         return row.item_id
     row = conn.execute(
-        select(annotations.c.item_id)
-        .join(items, items.c.id == annotations.c.item_id)
-        .where(annotations.c.annotator == annotator, annotations.c.status == DRAFT)
+        select(annotation_table.c.item_id)
+        .join(items, items.c.id == annotation_table.c.item_id)
+        .where(annotation_table.c.annotator == annotator, annotation_table.c.status == DRAFT)
         .order_by(items.c.position)
         .limit(1)
     ).first()
@@ -132,9 +137,9 @@ def find_next_item_id(conn: Connection, annotator: str, overlap: int, now: datet
     """SPEC §2 ordering: not yet done or skipped by this annotator, submitted + other live leases below
     ``overlap``; items that already have a submitted annotation first, then ingest order."""
     submitted = (
-        select(annotations.c.item_id, func.count().label("n"))
-        .where(annotations.c.status == SUBMITTED)
-        .group_by(annotations.c.item_id)
+        select(annotation_table.c.item_id, func.count().label("n"))
+        .where(annotation_table.c.status == SUBMITTED)
+        .group_by(annotation_table.c.item_id)
         .subquery()
     )
     leased = (
@@ -144,9 +149,9 @@ def find_next_item_id(conn: Connection, annotator: str, overlap: int, now: datet
         .subquery()
     )
     mine = exists().where(
-        annotations.c.item_id == items.c.id,
-        annotations.c.annotator == annotator,
-        annotations.c.status.in_([SUBMITTED, SKIPPED]),
+        annotation_table.c.item_id == items.c.id,
+        annotation_table.c.annotator == annotator,
+        annotation_table.c.status.in_([SUBMITTED, SKIPPED]),
     )
     n_submitted = func.coalesce(submitted.c.n, 0)
     query = (
@@ -164,15 +169,15 @@ def find_next_item_id(conn: Connection, annotator: str, overlap: int, now: datet
 def remaining_for(conn: Connection, annotator: str, overlap: int) -> int:
     """Items this annotator could still be given (ignoring leases, which come and go)."""
     submitted = (
-        select(annotations.c.item_id, func.count().label("n"))
-        .where(annotations.c.status == SUBMITTED)
-        .group_by(annotations.c.item_id)
+        select(annotation_table.c.item_id, func.count().label("n"))
+        .where(annotation_table.c.status == SUBMITTED)
+        .group_by(annotation_table.c.item_id)
         .subquery()
     )
     mine = exists().where(
-        annotations.c.item_id == items.c.id,
-        annotations.c.annotator == annotator,
-        annotations.c.status.in_([SUBMITTED, SKIPPED]),
+        annotation_table.c.item_id == items.c.id,
+        annotation_table.c.annotator == annotator,
+        annotation_table.c.status.in_([SUBMITTED, SKIPPED]),
     )
     query = (
         select(func.count())
@@ -183,16 +188,8 @@ def remaining_for(conn: Connection, annotator: str, overlap: int) -> int:
     return conn.execute(query).scalar_one()
 
 
-def _upsert(conn: Connection, table: Any, values: dict[str, Any], keys: list[str], update_cols: list[str]) -> None:
-    dialect = conn.dialect.name
-    module: Any = postgresql if dialect == "postgresql" else sqlite
-    stmt = module.insert(table).values(**values)
-    stmt = stmt.on_conflict_do_update(index_elements=keys, set_={c: stmt.excluded[c] for c in update_cols})
-    conn.execute(stmt)
-
-
 def put_lease(conn: Connection, item_id: str, annotator: str, expires_at: datetime) -> None:
-    _upsert(
+    upsert(
         conn,
         leases,
         {"item_id": item_id, "annotator": annotator, "expires_at": expires_at},
@@ -214,7 +211,7 @@ def ensure_row(conn: Connection, item_id: str, annotator: str, now: datetime) ->
     row = get_row(conn, item_id, annotator)
     if row is None:
         conn.execute(
-            insert(annotations).values(
+            insert(annotation_table).values(
                 item_id=item_id,
                 annotator=annotator,
                 status=DRAFT,
@@ -237,8 +234,8 @@ def ensure_row(conn: Connection, item_id: str, annotator: str, now: datetime) ->
 
 def set_draft(conn: Connection, annotation_id: int, draft: dict[str, Any] | None, now: datetime) -> None:
     conn.execute(
-        update(annotations)
-        .where(annotations.c.id == annotation_id)
+        update(annotation_table)
+        .where(annotation_table.c.id == annotation_id)
         .values(draft_json=_json_or_none(draft), updated_at=now)
     )
 
@@ -269,7 +266,7 @@ def write_submission(
     }
     if started_at is not None:
         values["started_at"] = started_at
-    conn.execute(update(annotations).where(annotations.c.id == annotation_id).values(**values))
+    conn.execute(update(annotation_table).where(annotation_table.c.id == annotation_id).values(**values))
 
 
 def record_revision(conn: Connection, annotation: Annotation, now: datetime) -> None:
@@ -294,11 +291,11 @@ def list_revisions(conn: Connection, annotation_id: int) -> list[Annotation]:
 
 
 def history_of(conn: Connection, annotator: str, limit: int = 200) -> list[tuple[str, str]]:
-    """(item id, status) of this annotator's finished annotations, most recent first."""
+    """(item id, status) of this annotator's finished annotation_table, most recent first."""
     rows = conn.execute(
-        select(annotations.c.item_id, annotations.c.status)
-        .where(annotations.c.annotator == annotator, annotations.c.status.in_([SUBMITTED, SKIPPED]))
-        .order_by(annotations.c.updated_at.desc(), annotations.c.id.desc())
+        select(annotation_table.c.item_id, annotation_table.c.status)
+        .where(annotation_table.c.annotator == annotator, annotation_table.c.status.in_([SUBMITTED, SKIPPED]))
+        .order_by(annotation_table.c.updated_at.desc(), annotation_table.c.id.desc())
         .limit(limit)
     )
     return [(r.item_id, r.status) for r in rows]
@@ -306,31 +303,36 @@ def history_of(conn: Connection, annotator: str, limit: int = 200) -> list[tuple
 
 def count_done(conn: Connection, annotator: str) -> int:
     return conn.execute(
-        select(func.count()).where(annotations.c.annotator == annotator, annotations.c.status == SUBMITTED)
+        select(func.count()).where(
+            annotation_table.c.annotator == annotator, annotation_table.c.status == SUBMITTED
+        )
     ).scalar_one()
 
 
 def submitted_annotations(conn: Connection) -> list[Annotation]:
     """All submitted annotations in submission order (for agreement and consensus — never for annotators)."""
     rows = conn.execute(
-        select(annotations)
-        .where(annotations.c.status == SUBMITTED)
-        .order_by(annotations.c.item_id, annotations.c.submitted_at, annotations.c.id)
+        select(annotation_table)
+        .where(annotation_table.c.status == SUBMITTED)
+        .order_by(annotation_table.c.item_id, annotation_table.c.submitted_at, annotation_table.c.id)
     )
     return [row_to_annotation(r) for r in rows]
 
 
 def status_counts(conn: Connection) -> dict[str, Any]:
-    """Counts for ``maction status``: by status, items by number of submitted annotations, per annotator."""
+    """Counts for ``maction status``: by status, items by number of submitted annotation_table, per annotator."""
     by_status = {
         r.status: r.n
         for r in conn.execute(
-            select(annotations.c.status, func.count().label("n")).group_by(annotations.c.status)
+            select(annotation_table.c.status, func.count().label("n")).group_by(annotation_table.c.status)
         )
     }
     per_item = (
-        select(items.c.id, func.count(annotations.c.id).label("n"))
-        .outerjoin(annotations, and_(annotations.c.item_id == items.c.id, annotations.c.status == SUBMITTED))
+        select(items.c.id, func.count(annotation_table.c.id).label("n"))
+        .outerjoin(
+            annotation_table,
+            and_(annotation_table.c.item_id == items.c.id, annotation_table.c.status == SUBMITTED),
+        )
         .group_by(items.c.id)
         .subquery()
     )
@@ -341,10 +343,10 @@ def status_counts(conn: Connection) -> dict[str, Any]:
     annotators = {
         r.annotator: r.n
         for r in conn.execute(
-            select(annotations.c.annotator, func.count().label("n"))
-            .where(annotations.c.status == SUBMITTED)
-            .group_by(annotations.c.annotator)
-            .order_by(annotations.c.annotator)
+            select(annotation_table.c.annotator, func.count().label("n"))
+            .where(annotation_table.c.status == SUBMITTED)
+            .group_by(annotation_table.c.annotator)
+            .order_by(annotation_table.c.annotator)
         )
     }
     return {"by_status": by_status, "by_count": by_count, "annotators": annotators}

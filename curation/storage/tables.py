@@ -1,7 +1,5 @@
 """Table definitions. Changes here need a migration in ``curation/migrations/versions``."""
 
-from __future__ import annotations
-
 from sqlalchemy import (
     Boolean,
     Column,
@@ -93,7 +91,9 @@ annotations = Table(
     Column("comment", Text, nullable=False, default=""),
     Column("override_reason", Text, nullable=False, default=""),
     Column("skip_reason", Text, nullable=False, default=""),
-    Column("draft_json", Text, doc="unsaved form state; kept apart so editing a submitted item never un-submits it"),
+    Column(
+        "draft_json", Text, doc="unsaved form state; kept apart so editing a submitted item never un-submits it"
+    ),
     Column("active_seconds", Float),
     Column("started_at", DateTime(timezone=True)),
     Column("submitted_at", DateTime(timezone=True)),
@@ -127,3 +127,55 @@ leases = Table(
 Index("ix_leases_item_expires", leases.c.item_id, leases.c.expires_at)
 
 PAYLOAD_COLUMNS = _payload_columns
+
+consensus_results = Table(
+    "consensus_results",
+    metadata,
+    Column("item_id", String(64), ForeignKey("items.id"), primary_key=True),
+    Column("tier", String(16), nullable=False),
+    Column("ranking_json", Text),
+    Column("reasons_json", Text, nullable=False),
+    Column("scene_description", Text, nullable=False),
+    Column("motion_prediction", Text, nullable=False),
+    Column("attributes_json", Text, nullable=False),
+    Column("provenance_json", Text, nullable=False),
+    Column("sources_json", Text, nullable=False),  # [[annotation id, revision], ...] the result was built from
+    Column("computed_at", DateTime(timezone=True), nullable=False),
+)
+
+decisions = Table(
+    "decisions",
+    metadata,
+    Column("id", Integer, primary_key=True, autoincrement=True),
+    Column("item_id", String(64), ForeignKey("items.id"), nullable=False),
+    Column("kind", String(32), nullable=False),
+    Column("ranking_json", Text, nullable=False),
+    Column("scene_description", Text, nullable=False),
+    Column("motion_prediction", Text, nullable=False),
+    Column("attributes_json", Text, nullable=False),
+    Column("reason", Text, nullable=False),
+    Column("decided_by", String(128), nullable=False),
+    Column("decided_at", DateTime(timezone=True), nullable=False),
+)
+Index("ix_decisions_item_id", decisions.c.item_id)
+
+difficulty_tags = Table(
+    "difficulty_tags",
+    metadata,
+    Column("item_id", String(64), ForeignKey("items.id"), primary_key=True),
+    Column("level", String(16), nullable=False),
+    Column("factors_json", Text, nullable=False),
+    Column("origin", String(16), nullable=False),  # rules | override
+    Column("set_by", String(128)),
+    Column("reason", Text, nullable=False, default=""),
+    Column("set_at", DateTime(timezone=True), nullable=False),
+)
+
+splits = Table(
+    "splits",
+    metadata,
+    Column("item_id", String(64), ForeignKey("items.id"), primary_key=True),
+    Column("split", String(16), nullable=False),
+    Column("seed", Integer, nullable=False),
+    Column("assigned_at", DateTime(timezone=True), nullable=False),
+)

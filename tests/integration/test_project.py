@@ -62,10 +62,12 @@ def test_config_file_documents_every_setting_and_round_trips(tmp_path):
 
 def test_environment_overrides_and_validation(tmp_path):
     (tmp_path / "maction.toml").write_text(default_config_text())
-    config = load_config(tmp_path, environ={"MACTION_ASSIGNMENT_OVERLAP": "3", "MACTION_PROTOCOL_TRAFFIC_SIDE": "keep_left"})
+    config = load_config(
+        tmp_path, environ={"MACTION_ASSIGNMENT_OVERLAP": "3", "MACTION_PROTOCOL_TRAFFIC_SIDE": "keep_left"}
+    )
     assert config.assignment.overlap == 3
     assert config.protocol.traffic_side.value == "keep_left"
-    with pytest.raises(ConfigError, match="assignment.overlap"):
+    with pytest.raises(ConfigError, match=r"assignment\.overlap"):
         load_config(tmp_path, environ={"MACTION_ASSIGNMENT_OVERLAP": "0"})
     (tmp_path / "maction.toml").write_text("[assignment\n")
     with pytest.raises(ConfigError, match="not valid TOML"):

@@ -94,7 +94,7 @@ def test_parse_nothing_recognised_gives_empty_ranking_and_issue(text):
     assert result.actions == ()
     assert "no action recognised" in result.issues or "empty ranking" in result.issues
     with pytest.raises(RankingError):
-        result.ranking
+        _ = result.ranking
 
 
 def test_parse_list_of_names():

@@ -47,10 +47,18 @@ def upgrade() -> None:
     op.create_table(
         "annotations",
         sa.Column("id", sa.Integer, primary_key=True, autoincrement=True),
-        sa.Column("item_id", sa.String(64), sa.ForeignKey("items.id", name="fk_annotations_item_id_items"),
-                  nullable=False),
-        sa.Column("annotator", sa.String(128), sa.ForeignKey("users.name", name="fk_annotations_annotator_users"),
-                  nullable=False),
+        sa.Column(
+            "item_id",
+            sa.String(64),
+            sa.ForeignKey("items.id", name="fk_annotations_item_id_items"),
+            nullable=False,
+        ),
+        sa.Column(
+            "annotator",
+            sa.String(128),
+            sa.ForeignKey("users.name", name="fk_annotations_annotator_users"),
+            nullable=False,
+        ),
         sa.Column("status", sa.String(16), nullable=False),
         sa.Column("revision", sa.Integer, nullable=False),
         sa.Column("scene_description", sa.Text, nullable=False),
@@ -82,9 +90,12 @@ def upgrade() -> None:
     op.create_table(
         "annotation_revisions",
         sa.Column("id", sa.Integer, primary_key=True, autoincrement=True),
-        sa.Column("annotation_id", sa.Integer,
-                  sa.ForeignKey("annotations.id", name="fk_annotation_revisions_annotation_id_annotations"),
-                  nullable=False),
+        sa.Column(
+            "annotation_id",
+            sa.Integer,
+            sa.ForeignKey("annotations.id", name="fk_annotation_revisions_annotation_id_annotations"),
+            nullable=False,
+        ),
         sa.Column("revision", sa.Integer, nullable=False),
         sa.Column("status", sa.String(16), nullable=False),
         sa.Column("snapshot_json", sa.Text, nullable=False),
@@ -94,10 +105,15 @@ def upgrade() -> None:
     )
     op.create_table(
         "leases",
-        sa.Column("item_id", sa.String(64), sa.ForeignKey("items.id", name="fk_leases_item_id_items"),
-                  nullable=False),
-        sa.Column("annotator", sa.String(128), sa.ForeignKey("users.name", name="fk_leases_annotator_users"),
-                  nullable=False),
+        sa.Column(
+            "item_id", sa.String(64), sa.ForeignKey("items.id", name="fk_leases_item_id_items"), nullable=False
+        ),
+        sa.Column(
+            "annotator",
+            sa.String(128),
+            sa.ForeignKey("users.name", name="fk_leases_annotator_users"),
+            nullable=False,
+        ),
         sa.Column("expires_at", sa.DateTime(timezone=True), nullable=False),
         sa.PrimaryKeyConstraint("item_id", "annotator", name="pk_leases"),
     )
