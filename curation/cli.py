@@ -510,6 +510,39 @@ def split(
         click.echo(f"train {counts['train']}, test {counts['test']}")
 
 
+# ------------------------------------------------------------------------------------ evaluate and prompts
+@cli.command()
+@click.argument("predictions", type=click.Path(path_type=Path, dir_okay=False, exists=True))
+@click.option(
+    "--gold",
+    required=True,
+    type=click.Path(path_type=Path, exists=True),
+    help="An exported dataset folder, or JSONL with id, actions/answer, difficulty.",
+)
+@click.option("--split", "split_name", default="test", show_default=True, help="Split of an exported folder.")
+@click.option("--by", type=click.Choice(["difficulty"]), help="Also report per difficulty level.")
+@click.option("--json", "as_json", is_flag=True, help="Print JSON (overall, by_difficulty).")
+def evaluate(predictions: Path, gold: Path, split_name: str, by: str | None, as_json: bool) -> None:
+    """Score model predictions with the paper's five metrics: Pred@1, Pred@n, APG, MAA and ER.
+
+    PREDICTIONS is JSONL: {"id": ..., "prediction": "<raw model text>"} or {"id": ..., "actions": [names]}.
+    Raw text is parsed forgivingly; gold ids without a prediction count as empty (reported as missing).
+
+    \b
+    Example:
+      maction evaluate predictions.jsonl --gold exports/v1 --split test --by difficulty
+    """
+    from curation.gold import load_gold
+    from curation.metrics import evaluate as run_evaluate
+    from curation.metrics import load_predictions_jsonl
+
+    report = run_evaluate(load_predictions_jsonl(predictions), load_gold(gold, split_name), by=by)
+    if as_json:
+        _print_json(report.to_json())
+    else:
+        click.echo(report.to_table())
+
+
 def main() -> None:
     cli(prog_name="maction")
 

@@ -38,7 +38,7 @@ def parse_test_size(value: str | float | int) -> float | int:
     return number
 
 
-def test_count(total: int, test_size: float | int) -> int:
+def count_test_items(total: int, test_size: float | int) -> int:
     """Number of test items: an absolute count, or the fraction rounded to nearest (789 × 0.1 → 79)."""
     if isinstance(test_size, int):
         return test_size
@@ -111,7 +111,7 @@ def make_split(
         existing = {} if reshuffle else curation_rows.list_splits(conn)
         resolved_ids = {r.item.id for r in records}
         existing = {i: s for i, s in existing.items() if i in resolved_ids}
-        target = test_count(len(records), test_size)
+        target = count_test_items(len(records), test_size)
         if target >= len(records):
             raise SplitError(f"test size {target} leaves no training items ({len(records)} resolved)")
         new = [r for r in records if r.item.id not in existing]
