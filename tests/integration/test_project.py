@@ -72,3 +72,30 @@ def test_environment_overrides_and_validation(tmp_path):
     (tmp_path / "maction.toml").write_text("[assignment\n")
     with pytest.raises(ConfigError, match="not valid TOML"):
         load_config(tmp_path, environ={})
+
+
+def test_upgrade_from_first_schema_keeps_data(tmp_path):
+    """A database made at revision 0001 is brought to head on open, with its rows intact."""
+    from alembic import command
+
+    from curation.storage.database import Database, _alembic_config
+
+    root = tmp_path / "old"
+    root.mkdir()
+    (root / "maction.toml").write_text(default_config_text())
+    db = Database(f"sqlite:///{root / 'maction.db'}")
+    with db.write() as conn:
+        command.upgrade(_alembic_config(conn), "0001")
+        conn.execute(
+            text(
+                "INSERT INTO users (name, roles, password_hash, active, created_at) VALUES ('old', 'annotator', NULL, 1, '2026-01-01')"
+            )
+        )
+    assert db.current_revision() == "0001"
+    db.dispose()
+    project = Project.open(root)
+    assert project.db.current_revision() == project.db.head_revision() != "0001"
+    with project.db.read() as conn:
+        assert conn.execute(text("SELECT name FROM users")).scalar_one() == "old"
+        assert conn.execute(text("SELECT count(*) FROM splits")).scalar_one() == 0
+    project.close()
