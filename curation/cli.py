@@ -543,6 +543,143 @@ def evaluate(predictions: Path, gold: Path, split_name: str, by: str | None, as_
         click.echo(report.to_table())
 
 
+@cli.command()
+@click.argument("out", type=click.Path(path_type=Path, file_okay=False, exists=True))
+@click.option("--split", "split_name", default="test", show_default=True, help="Which split of the export.")
+@click.option(
+    "--style",
+    type=click.Choice(["zero-shot", "mcp"]),
+    default="zero-shot",
+    show_default=True,
+    help="zero-shot: the paper's constrained prompt; mcp: the dataset's first turn with the MCP prompt.",
+)
+@click.option("--system-prompt", "system_variant", help="System prompt variant (default: the style's own).")
+@click.option("--output", type=click.Path(path_type=Path, dir_okay=False), help="JSONL to write.")
+def prompts(out: Path, split_name: str, style: str, system_variant: str | None, output: Path | None) -> None:
+    """Write per-sample prompts ({"id", "image", "messages"} JSONL) to query a baseline model.
+
+    \b
+    Example:
+      maction prompts exports/v1 --split test --style zero-shot
+    """
+    from curation.prompts_export import write_prompts
+
+    path, count = write_prompts(out, split=split_name, style=style, system_variant=system_variant, output=output)
+    click.echo(f"wrote {count} prompts to {path}")
+
+
+# ------------------------------------------------------------------------------------------ export and push
+@cli.command()
+@project_argument
+@click.argument("out", type=click.Path(path_type=Path, file_okay=False))
+@click.option(
+    "--system-prompt",
+    "system_prompt",
+    default="mcp",
+    show_default=True,
+    help="none, meta, com-human, com-self, com-ai, meta+com-human, meta+com-self, meta+com-ai, mcp.",
+)
+@click.option("--formats", default="hf,vila", show_default=True, help="Comma-separated: hf, vila.")
+@click.option("--force", is_flag=True, help="Replace an existing export (only once the new one is complete).")
+def export(project: Path, out: Path, system_prompt: str, formats: str, force: bool) -> None:
+    """Export resolved, split items as a Hugging Face dataset, NVILA/VILA JSON and a dataset card.
+
+    Atomic: a failed export leaves any previous OUT intact. Needs `maction split` (and `maction difficulty`).
+
+    \b
+    Examples:
+      maction export my-dataset exports/v1
+      maction export my-dataset exports/v1-nomcp --system-prompt none --formats hf --force
+    """
+    from curation.agreement_report import project_agreement
+    from curation.export import DatasetStats, export_dataset
+    from curation.resolution import consensus_tier_counts, resolved_records, unresolved_count
+
+    with _open(project) as p:
+        records = resolved_records(p)
+        stats = DatasetStats(
+            agreement=project_agreement(p).to_json() if records else None, consensus_tiers=consensus_tier_counts(p)
+        )
+        with progress_bar("export") as progress:
+            report = export_dataset(
+                records,
+                p,
+                out,
+                system_prompt_variant=system_prompt,
+                formats=[f.strip() for f in formats.split(",") if f.strip()],
+                force=force,
+                stats=stats,
+                excluded_unresolved=unresolved_count(p),
+                progress=progress,
+            )
+    counts = ", ".join(f"{name} {n}" for name, n in report.counts.items())
+    click.echo(f"exported {counts} to {out} ({', '.join(report.formats)})")
+    if report.excluded_unresolved:
+        click.echo(
+            f"left out {report.excluded_unresolved} unresolved items (not annotated twice or not adjudicated)"
+        )
+
+
+@cli.command()
+@click.argument("out", type=click.Path(path_type=Path, file_okay=False, exists=True))
+@click.argument("repo_id")
+@click.option("--public", is_flag=True, help="Make a new repository public (default: private).")
+def push(out: Path, repo_id: str, public: bool) -> None:
+    """Publish an export to the Hugging Face Hub (token from HF_TOKEN or the hub login).
+
+    \b
+    Example:
+      maction push exports/v1 my-lab/walkways
+    """
+    from curation.export import push_dataset
+
+    url = push_dataset(out, repo_id, public=public)
+    click.echo(f"pushed {out} to {url}")
+
+
+# ----------------------------------------------------------------------------------------------------- app
+@cli.command()
+@project_argument
+@click.option("--host", help="Address to bind (default from maction.toml: 127.0.0.1).")
+@click.option("--port", type=click.IntRange(1, 65535), help="Port (default from maction.toml: 7860).")
+def serve(project: Path, host: str | None, port: int | None) -> None:
+    """Serve the annotation app for a project (login required for everything).
+
+    \b
+    Example:
+      maction serve my-dataset --port 7860
+    """
+    from app.server import serve as run_server
+
+    with _open(project):
+        pass  # fail early, with a clean message, if the project cannot be opened
+    run_server(project, host=host, port=port)
+
+
+@cli.command()
+@click.option("--port", type=click.IntRange(1, 65535), default=7860, show_default=True, help="Port.")
+@click.option(
+    "--dir",
+    "directory",
+    type=click.Path(path_type=Path, file_okay=False),
+    default=Path("demo-project"),
+    show_default=True,
+    help="Where the demo project lives (reused if it exists).",
+)
+def demo(port: int, directory: Path) -> None:
+    """Create (or reuse) a demo project from synthetic scenes with demo users, print their passwords, serve it.
+
+    Works offline right after install.
+
+    \b
+    Example:
+      maction demo --port 7860
+    """
+    from app.demo import run_demo
+
+    run_demo(directory, port=port)
+
+
 def main() -> None:
     cli(prog_name="maction")
 

@@ -348,6 +348,13 @@ def resolved_records(project: Project, *, with_tags: bool = True) -> list[Resolv
     return records
 
 
+def consensus_tier_counts(project: Project) -> dict[str, int]:
+    """How many items the last consensus run put in each tier."""
+    with project.db.read() as conn:
+        tiers = Counter(c["tier"] for c in curation_rows.list_consensus(conn).values())
+    return {tier.value: tiers.get(tier.value, 0) for tier in ConsensusTier}
+
+
 def unresolved_count(project: Project) -> int:
     """Items without a final label (not yet annotated twice, or waiting for an adjudicator)."""
     with project.db.read() as conn:

@@ -18,7 +18,7 @@ from curation.resolution import (
     resolved_records,
     run_consensus,
 )
-from curation.split import SplitError, make_split, parse_test_size, count_test_items
+from curation.split import SplitError, count_test_items, make_split, parse_test_size
 from curation.users import add_user
 from schemas import Submission
 from schemas.annotation import SceneAttributes
@@ -36,7 +36,8 @@ def _annotate(project, item_id, ranking_a, ranking_b, attrs_a=None, attrs_b=None
             scene_description=f"{name} sees a walkway",
             motion_prediction=f"{name} predicts calm",
             ranking=ranking,
-            attributes=attrs or SceneAttributes(route_options=1, influential_pedestrians=0, static_obstacles="none"),
+            attributes=attrs
+            or SceneAttributes(route_options=1, influential_pedestrians=0, static_obstacles="none"),
         )
         assignment.submit(project, name, item_id, submission)
 
@@ -91,7 +92,9 @@ def test_human_decision_survives_rerun_and_needs_reason_and_role(project):
         record_decision(project, item, {"ranking": ["Stop"]}, kind="edit", by="judge")
     with pytest.raises(PermissionDenied):
         record_decision(project, item, {"ranking": ["Stop"], "reason": "x"}, kind="edit", by="annotator1")
-    record_decision(project, item, {"ranking": ["Stop"], "reason": "person blocks the path"}, kind="edit", by="judge")
+    record_decision(
+        project, item, {"ranking": ["Stop"], "reason": "person blocks the path"}, kind="edit", by="judge"
+    )
     run_consensus(project)
     run_consensus(project, accept_review=True, by="lead")
     records = {r.item.id: r for r in resolved_records(project)}
@@ -99,7 +102,9 @@ def test_human_decision_survives_rerun_and_needs_reason_and_role(project):
     assert records[item].decided_by == "judge"
     assert records[item].scene_description == "annotator1 sees a walkway"  # texts from the suggestion
     review_items = project.ids[6:9]
-    assert all(records[i].decision.value == "bulk_review" and records[i].decided_by == "lead" for i in review_items)
+    assert all(
+        records[i].decision.value == "bulk_review" and records[i].decided_by == "lead" for i in review_items
+    )
     assert len(records) == 10  # 6 auto + 3 review + 1 decided; one adjudicate item still open
 
 
