@@ -150,6 +150,9 @@ def encode_for_export(path: Path, *, max_pixels: int = DEFAULT_MAX_PIXELS) -> tu
     re-encoded: JPEG quality 95 for JPEG sources (already lossy), PNG for everything else (lossless).
     """
     data = _read_file(Path(path))
+    extension = _plain_extension(data)
+    if extension is not None:
+        return data, extension
     decoded = _decode(data, max_pixels)
     display, display_notes = _display_pixels(decoded)
     plain = (
@@ -167,6 +170,25 @@ def encode_for_export(path: Path, *, max_pixels: int = DEFAULT_MAX_PIXELS) -> tu
         return buffer.getvalue(), ".jpg"
     display.save(buffer, "PNG", icc_profile=icc)
     return buffer.getvalue(), ".png"
+
+
+def _plain_extension(data: bytes) -> str | None:
+    """The extension when the header alone shows the bytes are already canonical (8-bit RGB or grey JPEG or
+    PNG, one frame, no transparency, nothing to rotate) — the common case, answered without decoding pixels.
+    None means "decode to decide"."""
+    try:
+        with Image.open(io.BytesIO(data)) as header:
+            if header.format not in {"JPEG", "PNG"} or header.mode not in {"RGB", "L"}:
+                return None
+            if getattr(header, "n_frames", 1) != 1 or "transparency" in header.info:
+                return None
+            if header.format == "PNG" and (len(data) < 25 or data[24] != 8):  # IHDR bit depth
+                return None
+            if header.getexif().get(_EXIF_ORIENTATION) not in (None, 1):
+                return None
+            return CANONICAL_EXTENSIONS[header.format]
+    except Exception:  # anything unusual takes the full decoding path
+        return None
 
 
 # --------------------------------------------------------------------------------------------------- reading
