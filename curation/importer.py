@@ -59,7 +59,8 @@ def _submission_from(record: dict[str, Any]) -> Submission:
     return build_submission(data)
 
 
-def _resolve_item(conn: Any, record: dict[str, Any]) -> str:
+def resolve_item_id(conn: Any, record: dict[str, Any]) -> str:
+    """The item a line means, by its ``id`` or its (unique) original ``file_name``."""
     if record.get("id"):
         item = item_rows.get_item(conn, str(record["id"]))
         if item is None:
@@ -91,7 +92,7 @@ def _import_line(project: Project, conn: Any, record: Any) -> bool:
     if not annotator:
         raise ValidationFailed("missing 'annotator'")
     submission = _submission_from(record)
-    item_id = _resolve_item(conn, record)
+    item_id = resolve_item_id(conn, record)
     ensure_annotator(conn, annotator)
     if _same_content(rows.get_annotation(conn, item_id, annotator), submission):
         return False

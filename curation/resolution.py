@@ -20,6 +20,7 @@ from pydantic import ValidationError
 
 from curation.consensus import AnnotationView, ConsensusThresholds, build_consensus
 from curation.errors import CurationError, PermissionDenied, ValidationFailed
+from curation.importer import resolve_item_id
 from curation.project import Project
 from curation.storage import annotations as annotation_rows
 from curation.storage import curation as curation_rows
@@ -233,7 +234,7 @@ def adjudicate_from_file(project: Project, path: Path, *, by: str, override: boo
                 data = json.loads(line)
                 if not isinstance(data, dict):
                     raise ValidationFailed("expected a JSON object")
-                item_id = _resolve_item_id(conn, data)
+                item_id = resolve_item_id(conn, data)
                 current = consensus.get(item_id)
                 if current is None:
                     report.skipped.append((number, "item has fewer than two submitted annotations"))
@@ -253,23 +254,6 @@ def adjudicate_from_file(project: Project, path: Path, *, by: str, override: boo
             decisions[item_id] = values
             report.decided += 1
     return report
-
-
-def _resolve_item_id(conn: Any, data: dict[str, Any]) -> str:
-    if data.get("id"):
-        item = item_rows.get_item(conn, str(data["id"]))
-        if item is None:
-            raise ValidationFailed(f"no item with id {data['id']!r}")
-        return item.id
-    name = data.get("file_name")
-    if not name:
-        raise ValidationFailed("each line needs the item's 'id' or 'file_name'")
-    matches = item_rows.find_by_file_name(conn, str(name))
-    if len(matches) != 1:
-        raise ValidationFailed(
-            f"no item with file_name {name!r}" if not matches else f"file_name {name!r} is ambiguous; use 'id'"
-        )
-    return matches[0].id
 
 
 # ---------------------------------------------------------------------------------------- adjudication view
