@@ -94,8 +94,16 @@ def open_item(project: Project, user: User | str, item_id: str) -> WorkItem:
         own = rows.get_row(conn, item_id, name)
         if own is None:
             raise AssignmentError("you can only reopen items you have worked on")
-        rows.put_lease(conn, item_id, name, _lease_until(project, now))
+        if own.status == rows.DRAFT:  # a finished item already counts; a lease would only block others
+            rows.put_lease(conn, item_id, name, _lease_until(project, now))
         return _work_item(conn, item_id, name)
+
+
+def holds(project: Project, user: User | str, item_id: str) -> bool:
+    """Read-only: whether this annotator may work on the item (their own annotation or a live lease)."""
+    with project.db.read() as conn:
+        name = _annotator(project, user, conn)
+        return rows.holds(conn, item_id, name, _now())
 
 
 def save_draft(project: Project, user: User | str, item_id: str, draft: dict[str, Any]) -> datetime:
@@ -110,7 +118,8 @@ def save_draft(project: Project, user: User | str, item_id: str, draft: dict[str
             raise ItemFull("this item already has all its annotations; open the next one")
         row = rows.ensure_row(conn, item_id, name, now)
         rows.set_draft(conn, row.id, draft, now)
-        rows.put_lease(conn, item_id, name, _lease_until(project, now))
+        if row.status == rows.DRAFT:
+            rows.put_lease(conn, item_id, name, _lease_until(project, now))
     return now
 
 
@@ -278,6 +287,7 @@ __all__ = [
     "Progress",
     "WorkItem",
     "build_submission",
+    "holds",
     "my_annotation",
     "next_item_for",
     "open_item",

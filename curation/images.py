@@ -135,7 +135,12 @@ def write_display_copy(
     """Write a JPEG no larger than ``max_side`` on its longest side; readers never see a partial file."""
     if max_side < 1:
         raise ValueError(f"max_side must be at least 1, not {max_side}")
-    image = load_display_image(src, max_pixels=max_pixels)
+    data = _read_file(Path(src))
+    plain_header = _plain_header(data)
+    if plain_header is not None and plain_header[0] == ".jpg" and max(plain_header[1:]) <= max_side:
+        _write_atomically(Path(dst), data)  # already a small, canonical JPEG: no need to re-encode
+        return
+    image = _display_pixels(_decode(data, max_pixels))[0]
     image.thumbnail((max_side, max_side), Image.Resampling.LANCZOS)
     buffer = io.BytesIO()
     image.save(buffer, "JPEG", quality=quality)
@@ -150,9 +155,9 @@ def encode_for_export(path: Path, *, max_pixels: int = DEFAULT_MAX_PIXELS) -> tu
     re-encoded: JPEG quality 95 for JPEG sources (already lossy), PNG for everything else (lossless).
     """
     data = _read_file(Path(path))
-    extension = _plain_extension(data)
-    if extension is not None:
-        return data, extension
+    plain_header = _plain_header(data)
+    if plain_header is not None:
+        return data, plain_header[0]
     decoded = _decode(data, max_pixels)
     display, display_notes = _display_pixels(decoded)
     plain = (
@@ -172,21 +177,24 @@ def encode_for_export(path: Path, *, max_pixels: int = DEFAULT_MAX_PIXELS) -> tu
     return buffer.getvalue(), ".png"
 
 
-def _plain_extension(data: bytes) -> str | None:
-    """The extension when the header alone shows the bytes are already canonical (8-bit RGB or grey JPEG or
-    PNG, one frame, no transparency, nothing to rotate) — the common case, answered without decoding pixels.
-    None means "decode to decide"."""
+def _plain_header(data: bytes) -> tuple[str, int, int] | None:
+    """(extension, width, height) when the header and the file structure alone show the bytes are already
+    canonical (an intact 8-bit RGB or grey JPEG or PNG, one frame, no transparency, nothing to rotate) — the
+    common case, answered without decoding pixels. None means "decode to decide"."""
     try:
         with Image.open(io.BytesIO(data)) as header:
-            if header.format not in {"JPEG", "PNG"} or header.mode not in {"RGB", "L"}:
+            fmt = header.format
+            if fmt not in {"JPEG", "PNG"} or header.mode not in {"RGB", "L"}:
                 return None
             if getattr(header, "n_frames", 1) != 1 or "transparency" in header.info:
                 return None
-            if header.format == "PNG" and (len(data) < 25 or data[24] != 8):  # IHDR bit depth
+            if fmt == "PNG" and (len(data) < 25 or data[24] != 8):  # IHDR bit depth
                 return None
             if header.getexif().get(_EXIF_ORIENTATION) not in (None, 1):
                 return None
-            return CANONICAL_EXTENSIONS[header.format]
+            if _structural_problem(fmt, data, header) is not None:
+                return None
+            return CANONICAL_EXTENSIONS[fmt], header.width, header.height
     except Exception:  # anything unusual takes the full decoding path
         return None
 

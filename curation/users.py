@@ -17,7 +17,8 @@ _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.@-]{0,63}$")
 def _check_name(name: str) -> str:
     if not _NAME.match(name):
         raise UserError(
-            f"invalid user name {name!r}: use 1-64 letters, digits, '_', '.', '@' or '-', starting with a letter or digit"
+            f"invalid user name {name!r}: use 1-64 letters, digits, '_', '.', '@' or '-', "
+            "starting with a letter or digit"
         )
     return name
 

@@ -142,9 +142,14 @@ def find_next_item_id(conn: Connection, annotator: str, overlap: int, now: datet
         .group_by(annotation_table.c.item_id)
         .subquery()
     )
-    leased = (
+    finished_by_holder = exists().where(
+        annotation_table.c.item_id == leases.c.item_id,
+        annotation_table.c.annotator == leases.c.annotator,
+        annotation_table.c.status.in_([SUBMITTED, SKIPPED]),
+    )
+    leased = (  # other people's live leases on items they have not finished (a finished one already counts)
         select(leases.c.item_id, func.count().label("n"))
-        .where(leases.c.annotator != annotator, leases.c.expires_at > now)
+        .where(leases.c.annotator != annotator, leases.c.expires_at > now, ~finished_by_holder)
         .group_by(leases.c.item_id)
         .subquery()
     )
@@ -291,14 +296,34 @@ def list_revisions(conn: Connection, annotation_id: int) -> list[Annotation]:
 
 
 def history_of(conn: Connection, annotator: str, limit: int = 200) -> list[tuple[str, str]]:
-    """(item id, status) of this annotator's finished annotation_table, most recent first."""
+    """(item id, status) of this annotator's finished annotations, most recently *first finished* first —
+    so editing an earlier item (drafts, re-submissions) never reshuffles the "back" order."""
+    first_finished = (
+        select(func.min(annotation_revisions.c.recorded_at))
+        .where(annotation_revisions.c.annotation_id == annotation_table.c.id)
+        .scalar_subquery()
+    )
     rows = conn.execute(
         select(annotation_table.c.item_id, annotation_table.c.status)
         .where(annotation_table.c.annotator == annotator, annotation_table.c.status.in_([SUBMITTED, SKIPPED]))
-        .order_by(annotation_table.c.updated_at.desc(), annotation_table.c.id.desc())
+        .order_by(first_finished.desc(), annotation_table.c.id.desc())
         .limit(limit)
     )
     return [(r.item_id, r.status) for r in rows]
+
+
+def holds(conn: Connection, item_id: str, annotator: str, now: datetime) -> bool:
+    """Whether the annotator may work on the item: they have an annotation row of it or a live lease."""
+    if get_row(conn, item_id, annotator) is not None:
+        return True
+    return (
+        conn.execute(
+            select(leases.c.item_id).where(
+                leases.c.item_id == item_id, leases.c.annotator == annotator, leases.c.expires_at > now
+            )
+        ).first()
+        is not None
+    )
 
 
 def count_done(conn: Connection, annotator: str) -> int:
@@ -320,7 +345,7 @@ def submitted_annotations(conn: Connection) -> list[Annotation]:
 
 
 def status_counts(conn: Connection) -> dict[str, Any]:
-    """Counts for ``maction status``: by status, items by number of submitted annotation_table, per annotator."""
+    """Counts for ``maction status``: by status, items by number of submitted annotations, per annotator."""
     by_status = {
         r.status: r.n
         for r in conn.execute(

@@ -201,3 +201,41 @@ def test_invariants_under_processes(tmp_path):
     assert sum(per_annotator.values()) == sum(counts)  # every successful submit is stored
     assert sum(counts) > 100
     project.close()
+
+
+def test_going_back_to_a_finished_item_never_blocks_its_second_annotator(project):
+    first = assignment.next_item_for(project, "annotator1").item
+    assignment.submit(project, "annotator1", first.id, submission())
+    assignment.open_item(project, "annotator1", first.id)  # "Back"
+    assignment.save_draft(project, "annotator1", first.id, {"scene_description": "edit"})
+    with project.db.write() as conn:  # a lease left over from before the item was finished
+        conn.execute(
+            leases.insert().values(
+                item_id=first.id, annotator="annotator1", expires_at=datetime.now(UTC) + timedelta(hours=1)
+            )
+        )
+    # one submission + annotator1's lease would be 2 = overlap; but annotator1 has finished, so it still counts 1
+    assert assignment.next_item_for(project, "annotator2").item.id == first.id
+
+
+def test_holds_is_read_only_and_exact(project):
+    work = assignment.next_item_for(project, "annotator1")
+    assert assignment.holds(project, "annotator1", work.item.id)
+    assert not assignment.holds(project, "annotator2", work.item.id)
+    assert not assignment.holds(project, "annotator1", "bogus")
+    with project.db.read() as conn:
+        before = conn.execute(select(leases)).all()
+    assignment.holds(project, "annotator2", "bogus")
+    with project.db.read() as conn:
+        assert conn.execute(select(leases)).all() == before
+
+
+def test_back_order_follows_first_finish_not_later_edits(project):
+    done = []
+    for _ in range(3):
+        item = assignment.next_item_for(project, "annotator1").item
+        assignment.submit(project, "annotator1", item.id, submission())
+        done.append(item.id)
+    assignment.submit(project, "annotator1", done[0], submission("edited later"))
+    assert assignment.previous_item_for(project, "annotator1") == done[-1]
+    assert assignment.previous_item_for(project, "annotator1", done[1]) == done[0]

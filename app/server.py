@@ -1,0 +1,242 @@
+"""The Gradio app over a project store: ``build_app`` (the Blocks), ``launch_kwargs`` (how to serve them safely)
+and ``serve`` (what ``maction serve`` runs).
+
+The page is the same for everyone; what a user sees is decided on the server when the page loads, from their
+roles: annotators get the Annotate view, adjudicators and maintainers their own views (placeholders for now).
+Every handler re-derives the user from the authenticated request.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from html import escape
+from pathlib import Path
+from typing import Any
+
+import gradio as gr
+from starlette.middleware import Middleware
+
+from app.annotate import AnnotateHandlers
+from app.annotate_view import AnnotateView, build_annotate_view
+from app.auth import LoginGate, current_user
+from app.guard import RequestGuard, SessionOwners
+from app.render import notice, user_badge
+from curation.project import Project
+from schemas.annotation import Role
+
+_HERE = Path(__file__).parent
+CONCURRENCY_GROUP = "project"
+"""All handlers share one concurrency limit (``server.concurrency``): they all talk to the same database."""
+
+
+@dataclass(frozen=True)
+class Section:
+    """One tab of the app, shown to the users holding ``role``."""
+
+    id: str
+    title: str
+    role: Role
+    placeholder: str = ""
+
+
+SECTIONS = (
+    Section("annotate", "Annotate", Role.ANNOTATOR),
+    Section(
+        "adjudicate",
+        "Adjudicate",
+        Role.ADJUDICATOR,
+        "The adjudication view is coming in a later version. Until then, `maction consensus` and "
+        "`maction adjudicate --from FILE.jsonl` record decisions.",
+    ),
+    Section(
+        "dashboard",
+        "Dashboard",
+        Role.MAINTAINER,
+        "The dashboard is coming in a later version. Until then, `maction status` and "
+        "`maction agreement` report progress and agreement.",
+    ),
+)
+
+
+def _private(**kwargs: Any) -> dict[str, Any]:
+    """Event options shared by every handler: hidden from API docs, one concurrency pool, no spinners."""
+    return {
+        "api_visibility": "private",
+        "concurrency_id": CONCURRENCY_GROUP,
+        "show_progress": "hidden",
+        **kwargs,
+    }
+
+
+def _wire_annotate(view: AnnotateView, handlers: AnnotateHandlers) -> None:
+    outputs = view.outputs()
+    form = [view.item_key, *view.inputs]
+    # autosave.js clicks the hidden autosave button after edits (debounced, one save in flight at a time), and
+    # holds back submit/skip/back until the last save has answered: no reply ever lands on another item.
+    view.autosave_button.click(
+        handlers.autosave,
+        inputs=form,
+        outputs=[view.save_state, view.ranking],
+        **_private(trigger_mode="multiple"),
+    )
+    leave = _private()
+    view.submit_button.click(handlers.submit, inputs=form, outputs=outputs, **leave)
+    gr.on(
+        triggers=[view.skip_button.click, view.skip_reason.submit],
+        fn=handlers.skip,
+        inputs=[view.item_key, view.skip_reason],
+        outputs=outputs,
+        **leave,
+    )
+    view.back_button.click(handlers.back, inputs=[view.item_key], outputs=outputs, **leave)
+    view.resume_button.click(handlers.resume, inputs=[view.item_key], outputs=outputs, **leave)
+
+
+@dataclass
+class MactionApp:
+    """The built app: its Blocks plus handles on the parts that tests and later views need."""
+
+    project: Project
+    blocks: gr.Blocks
+    view: AnnotateView
+    annotate: AnnotateHandlers
+    badge: gr.HTML
+    no_access: gr.HTML
+    tab_bar: gr.Tabs
+    tabs: dict[str, gr.Tab]
+
+    def on_load(self, request: gr.Request) -> dict[Any, Any]:
+        """Show each user the sections of their roles; nothing at all for anyone else."""
+        user = current_user(self.project, request)
+        roles = user.roles if user is not None else frozenset()
+        outputs: dict[Any, Any] = {self.badge: user_badge(user)}
+        for section in SECTIONS:
+            outputs[self.tabs[section.id]] = gr.update(visible=section.role in roles)
+        mine = [section.id for section in SECTIONS if section.role in roles]
+        outputs[self.tab_bar] = gr.update(selected=mine[0] if mine else None, visible=bool(mine))
+        outputs[self.no_access] = gr.update(
+            visible=not roles, value=notice("This account has no access to this project.", "error")
+        )
+        if Role.ANNOTATOR in roles:
+            outputs.update(self.annotate.load(request))
+        return outputs
+
+    def load_outputs(self) -> list[Any]:
+        return [self.badge, self.no_access, self.tab_bar, *self.tabs.values(), *self.view.outputs()]
+
+
+def create_app(project: Project) -> MactionApp:
+    """Build the app for ``project``: the page layout, its handlers and their wiring."""
+    title = f"maction · {project.config.project.name}"
+    with gr.Blocks(title=title, analytics_enabled=False, fill_width=True) as blocks:
+        with gr.Row(elem_classes=["mx-header"], equal_height=True):
+            gr.HTML(f'<div class="mx-brand">maction <span>{escape(project.config.project.name)}</span></div>')
+            badge = gr.HTML("", elem_id="mx-user")
+            logout = gr.Button("Log out", size="sm", elem_id="mx-logout", scale=0, min_width=90)
+        no_access = gr.HTML("", visible=False, elem_id="mx-no-access")
+        tabs: dict[str, gr.Tab] = {}
+        view: AnnotateView | None = None
+        with gr.Tabs(elem_id="mx-tabs") as tab_bar:
+            for section in SECTIONS:
+                with gr.Tab(section.title, id=section.id, visible=False, elem_id=f"mx-tab-{section.id}") as tab:
+                    if section.id == "annotate":
+                        view = build_annotate_view(project)
+                    else:
+                        gr.Markdown(section.placeholder)
+                tabs[section.id] = tab
+        assert view is not None
+        handlers = AnnotateHandlers(project, view)
+        _wire_annotate(view, handlers)
+        app = MactionApp(project, blocks, view, handlers, badge, no_access, tab_bar, tabs)
+        blocks.load(app.on_load, outputs=app.load_outputs(), **_private())
+        logout.click(handlers.release, inputs=[view.item_key], outputs=[], **_private()).then(
+            None, js="() => { window.location.href = 'logout'; }"
+        )
+    blocks.queue(api_open=False, default_concurrency_limit=project.config.server.concurrency)
+    return app
+
+
+def build_app(project: Project) -> gr.Blocks:
+    """The app's Blocks for ``project`` (launch them with :func:`launch_kwargs`)."""
+    return create_app(project).blocks
+
+
+def theme() -> gr.themes.Base:
+    """Gradio's default look with system fonts (nothing fetched from the internet)."""
+    return gr.themes.Default(
+        primary_hue="blue",
+        neutral_hue="slate",
+        radius_size="sm",
+        spacing_size="sm",
+        text_size="sm",
+        font=["system-ui", "-apple-system", "Segoe UI", "Roboto", "sans-serif"],
+        font_mono=["ui-monospace", "SFMono-Regular", "Menlo", "monospace"],
+    )
+
+
+def launch_kwargs(project: Project, host: str | None = None, port: int | None = None) -> dict[str, Any]:
+    """Keyword arguments for ``Blocks.launch``: login, the gate, only the display cache servable, no extras."""
+    display_dir = project.display_dir.resolve()
+    display_dir.mkdir(parents=True, exist_ok=True)
+    scripts = "".join(
+        f"<script>{(_HERE / name).read_text(encoding='utf-8')}</script>" for name in ("keyboard.js", "autosave.js")
+    )
+    return {
+        "auth": LoginGate(project).login,
+        "auth_message": "Sign in with the account your project maintainer gave you.",
+        "server_name": host or project.config.server.host,
+        "server_port": port or project.config.server.port,
+        "allowed_paths": [str(display_dir)],
+        "blocked_paths": [str(project.media_dir.resolve()), str((project.root / "maction.db").resolve())],
+        "app_kwargs": {
+            "openapi_url": None,
+            "docs_url": None,
+            "redoc_url": None,
+            "middleware": [Middleware(RequestGuard, owners=SessionOwners())],
+        },
+        "enable_monitoring": False,
+        "footer_links": [],
+        "run_history": False,
+        "mcp_server": False,
+        "ssr_mode": False,
+        "pwa": False,
+        "share": False,
+        "show_error": False,
+        "max_file_size": "1mb",
+        "theme": theme(),
+        "css": (_HERE / "style.css").read_text(encoding="utf-8"),
+        "head": scripts,
+        "quiet": True,
+    }
+
+
+def _server_environment(project: Project) -> None:
+    """Process settings Gradio reads when the app is built: no telemetry, and its file cache (the only other
+    place it serves files from) inside the project's derived ``cache/`` rather than a temp dir shared by every
+    Gradio app of this machine's user. An explicit ``GRADIO_TEMP_DIR`` is respected."""
+    os.environ.setdefault("GRADIO_ANALYTICS_ENABLED", "False")
+    os.environ.setdefault("HF_HUB_DISABLE_TELEMETRY", "1")
+    os.environ.setdefault("GRADIO_TEMP_DIR", str((project.root / "cache" / "gradio").resolve()))
+
+
+def serve(project_dir: Path, host: str | None = None, port: int | None = None, *, block: bool = True) -> gr.Blocks:
+    """Serve the project at ``http://host:port`` (default from the project's ``[server]`` settings).
+
+    With ``block=False`` the server runs in a background thread and the launched Blocks are returned (call
+    ``.close()`` to stop); otherwise this returns only when the server is stopped (Ctrl+C).
+    """
+    project = Project.open(Path(project_dir))
+    _server_environment(project)
+    blocks = build_app(project)
+    kwargs = launch_kwargs(project, host, port)
+    blocks.launch(prevent_thread_lock=True, **kwargs)
+    if not block:
+        return blocks
+    print(f"maction: serving {project.root} at {blocks.local_url} (Ctrl+C to stop)", flush=True)
+    try:
+        blocks.block_thread()
+    finally:
+        blocks.close()
+        project.close()
+    return blocks
