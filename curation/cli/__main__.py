@@ -1,0 +1,5 @@
+"""``python -m curation.cli`` runs the ``maction`` command."""
+
+from curation.cli import main
+
+main()
