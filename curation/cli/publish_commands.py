@@ -21,7 +21,10 @@ from curation.cli.base import cli, open_project, print_json, progress_bar, proje
 @click.option("--split", "split_name", default="test", show_default=True, help="Split of an exported folder.")
 @click.option("--by", type=click.Choice(["difficulty"]), help="Also report per difficulty level.")
 @click.option("--json", "as_json", is_flag=True, help="Print JSON (overall, by_difficulty).")
-def evaluate(predictions: Path, gold: Path, split_name: str, by: str | None, as_json: bool) -> None:
+@click.option("--plot", type=click.Path(path_type=Path, dir_okay=False), help="Also draw the metrics to a PNG.")
+def evaluate(
+    predictions: Path, gold: Path, split_name: str, by: str | None, as_json: bool, plot: Path | None
+) -> None:
     """Score model predictions with the paper's five metrics: Pred@1, Pred@n, APG, MAA and ER.
 
     PREDICTIONS is JSONL: {"id": ..., "prediction": "<raw model text>"} or {"id": ..., "actions": [names]}.
@@ -29,13 +32,17 @@ def evaluate(predictions: Path, gold: Path, split_name: str, by: str | None, as_
 
     \b
     Example:
-      maction evaluate predictions.jsonl --gold exports/v1 --split test --by difficulty
+      maction evaluate predictions.jsonl --gold exports/v1 --split test --by difficulty --plot eval.png
     """
     from curation.gold import load_gold
     from curation.metrics import evaluate as run_evaluate
     from curation.metrics import load_predictions_jsonl
 
     report = run_evaluate(load_predictions_jsonl(predictions), load_gold(gold, split_name), by=by)
+    if plot is not None:
+        from curation.evaluation_plot import plot_evaluation
+
+        click.echo(f"wrote {plot_evaluation(report, plot)}", err=True)
     if as_json:
         print_json(report.to_json())
     else:

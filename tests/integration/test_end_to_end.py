@@ -101,8 +101,13 @@ def test_evaluate_gold_against_itself(exported):
     assert overall["pred@1"] == 1 and overall["apg"] == 1 and overall["er"] == 0
     assert overall["missing"] == 0 and overall["unparsed"] == 0
     assert sum(group["n"] for group in report["by_difficulty"].values()) == 79
-    table = invoke("evaluate", predictions, "--gold", out)
-    assert "Pred@1" in table and "MAA" in table
+    plot = exported["root"] / "eval.png"
+    table = invoke("evaluate", predictions, "--gold", out, "--by", "difficulty", "--plot", plot)
+    assert "Pred@1" in table and "MAA" in table and "Difficult" in table
+    from PIL import Image
+
+    with Image.open(plot) as picture:
+        assert picture.format == "PNG" and picture.width > 800
 
 
 def test_card_and_prompts(exported):
