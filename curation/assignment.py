@@ -187,21 +187,23 @@ def _submit_in(
     if not already_submitted and rows.submitted_count(conn, item_id) >= project.config.assignment.overlap:
         raise ItemFull(f"item {item_id} already has {project.config.assignment.overlap} submitted annotations")
     row = rows.ensure_row(conn, item_id, name, now)
-    revision = row.revision + 1
-    submitted_at = row.submitted_at if already_submitted else now
-    rows.write_submission(
+    return _finish(
         conn,
-        row.id,
+        row,
         submission,
+        now,
         status=rows.SUBMITTED,
-        revision=revision,
-        now=now,
-        submitted_at=submitted_at,
+        submitted_at=row.submitted_at if already_submitted else now,
         origin=origin,
         started_at=started_at,
     )
-    rows.drop_lease(conn, item_id, name)
-    stored = rows.get_annotation(conn, item_id, name)
+
+
+def _finish(conn: Any, row: Any, data: Any, now: datetime, **values: Any) -> Annotation:
+    """Write a submission or skip as the row's next revision, release the lease, keep the revision history."""
+    rows.write_submission(conn, row.id, data, revision=row.revision + 1, now=now, **values)
+    rows.drop_lease(conn, row.item_id, row.annotator)
+    stored = rows.get_annotation(conn, row.item_id, row.annotator)
     assert stored is not None
     rows.record_revision(conn, stored, now)
     return stored
@@ -222,21 +224,7 @@ def skip(project: Project, user: User | str, item_id: str, reason: str) -> Annot
             raise AssignmentError("this item is already submitted; edit it instead of skipping it")
         row = rows.ensure_row(conn, item_id, name, now)
         current = rows.row_to_annotation(row)
-        rows.write_submission(
-            conn,
-            row.id,
-            current,
-            status=rows.SKIPPED,
-            revision=row.revision + 1,
-            now=now,
-            submitted_at=None,
-            skip_reason=reason,
-        )
-        rows.drop_lease(conn, item_id, name)
-        stored = rows.get_annotation(conn, item_id, name)
-        assert stored is not None
-        rows.record_revision(conn, stored, now)
-        return stored
+        return _finish(conn, row, current, now, status=rows.SKIPPED, submitted_at=None, skip_reason=reason)
 
 
 def previous_item_for(project: Project, user: User | str, current_item_id: str | None = None) -> str | None:

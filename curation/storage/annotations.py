@@ -133,31 +133,37 @@ def open_item_of(conn: Connection, annotator: str, now: datetime) -> str | None:
     return row.item_id if row else None
 
 
-def find_next_item_id(conn: Connection, annotator: str, overlap: int, now: datetime) -> str | None:
-    """SPEC §2 ordering: not yet done or skipped by this annotator, submitted + other live leases below
-    ``overlap``; items that already have a submitted annotation first, then ingest order."""
-    submitted = (
+def _submitted_counts() -> Any:
+    """Subquery: item id → number of submitted annotations."""
+    return (
         select(annotation_table.c.item_id, func.count().label("n"))
         .where(annotation_table.c.status == SUBMITTED)
         .group_by(annotation_table.c.item_id)
         .subquery()
     )
-    finished_by_holder = exists().where(
-        annotation_table.c.item_id == leases.c.item_id,
-        annotation_table.c.annotator == leases.c.annotator,
+
+
+def _finished(item_column: Any, annotator: Any) -> Any:
+    """EXISTS: ``annotator`` has submitted or skipped the item in ``item_column``."""
+    return exists().where(
+        annotation_table.c.item_id == item_column,
+        annotation_table.c.annotator == annotator,
         annotation_table.c.status.in_([SUBMITTED, SKIPPED]),
     )
+
+
+def find_next_item_id(conn: Connection, annotator: str, overlap: int, now: datetime) -> str | None:
+    """SPEC §2 ordering: not yet done or skipped by this annotator, submitted + other live leases below
+    ``overlap``; items that already have a submitted annotation first, then ingest order."""
+    submitted = _submitted_counts()
+    finished_by_holder = _finished(leases.c.item_id, leases.c.annotator)
     leased = (  # other people's live leases on items they have not finished (a finished one already counts)
         select(leases.c.item_id, func.count().label("n"))
         .where(leases.c.annotator != annotator, leases.c.expires_at > now, ~finished_by_holder)
         .group_by(leases.c.item_id)
         .subquery()
     )
-    mine = exists().where(
-        annotation_table.c.item_id == items.c.id,
-        annotation_table.c.annotator == annotator,
-        annotation_table.c.status.in_([SUBMITTED, SKIPPED]),
-    )
+    mine = _finished(items.c.id, annotator)
     n_submitted = func.coalesce(submitted.c.n, 0)
     query = (
         select(items.c.id)
@@ -173,17 +179,8 @@ def find_next_item_id(conn: Connection, annotator: str, overlap: int, now: datet
 
 def remaining_for(conn: Connection, annotator: str, overlap: int) -> int:
     """Items this annotator could still be given (ignoring leases, which come and go)."""
-    submitted = (
-        select(annotation_table.c.item_id, func.count().label("n"))
-        .where(annotation_table.c.status == SUBMITTED)
-        .group_by(annotation_table.c.item_id)
-        .subquery()
-    )
-    mine = exists().where(
-        annotation_table.c.item_id == items.c.id,
-        annotation_table.c.annotator == annotator,
-        annotation_table.c.status.in_([SUBMITTED, SKIPPED]),
-    )
+    submitted = _submitted_counts()
+    mine = _finished(items.c.id, annotator)
     query = (
         select(func.count())
         .select_from(items)
