@@ -201,3 +201,51 @@ def test_console_script_is_installed():
     if exe is None:
         pytest.skip("maction is not installed in this environment")
     assert subprocess.run([exe, "--version"], capture_output=True, text=True).stdout.startswith("maction")
+
+
+def test_agreement_json_keys_and_report(scenes, tmp_path):
+    project = tmp_path / "p"
+    run("init", str(project))
+    run("ingest", str(project), str(scenes), "--metadata", str(scenes / "metadata.csv"))
+    run("import-annotations", str(project), str(scenes / "ann.jsonl"))
+    result = run("agreement", str(project), "--json", "--report", str(tmp_path / "report"), "--bootstrap", "200")
+    assert result.returncode == 0, result.stderr
+    data = json.loads(result.stdout)
+    spec_keys = {
+        "items",
+        "alpha_masi",
+        "alpha_masi_ci",
+        "alpha_jaccard",
+        "alpha_exact",
+        "exact_set",
+        "exact_ranking",
+        "top1_agreement",
+        "top1_kappa",
+        "mean_jaccard",
+        "mean_kendall",
+        "per_action",
+    }
+    assert spec_keys <= set(data)
+    assert data["items"] == 50
+    lo, hi = data["alpha_masi_ci"]
+    assert lo <= data["alpha_masi"] <= hi
+    assert set(data["per_action"]) == {
+        "Move forward",
+        "Move forward-left",
+        "Move forward-right",
+        "Turn left",
+        "Turn right",
+        "Stop",
+    }
+    assert all(set(v) == {"rate_a", "rate_b", "agreement", "kappa", "ac1"} for v in data["per_action"].values())
+    from PIL import Image
+
+    report = tmp_path / "report"
+    for name in ("per_action_kappa.png", "cooccurrence.png", "set_sizes.png"):
+        with Image.open(report / name) as picture:
+            assert picture.format == "PNG"
+    assert "Krippendorff" in (report / "index.html").read_text()
+    rows = (report / "per_action.csv").read_text().splitlines()
+    assert rows[0] == "action,rate_a,rate_b,agreement,kappa,ac1" and len(rows) == 7
+    text = run("agreement", str(project), "--bootstrap", "0").stdout
+    assert "Krippendorff α (MASI)" in text and "Move forward-right" in text
