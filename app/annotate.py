@@ -76,10 +76,15 @@ class AnnotateHandlers:
         hold a lease on and have not written anything on yet (``fresh``)."""
         if not item_id:
             return Claim(False)
-        own = assignment.my_annotation(self.project, name, item_id)
-        if own is not None:
-            return Claim(True, own=own)
-        work = assignment.next_item_for(self.project, name)
+        try:  # read-only first: an id the caller does not hold never causes a write
+            if not assignment.holds(self.project, name, item_id):
+                return Claim(False)
+            own = assignment.my_annotation(self.project, name, item_id)
+            if own is not None:
+                return Claim(True, own=own)
+            work = assignment.next_item_for(self.project, name)  # renews the lease of the held item
+        except CurationError:
+            return Claim(False)
         if work is None or work.item.id != item_id:
             return Claim(False)
         return Claim(True, fresh=work.item)

@@ -156,3 +156,74 @@
     window.scrollTo({ top: 0 });
   }).observe(document.documentElement, { childList: true, subtree: true });
 })();
+
+// Keyboard shortcuts of the Adjudicate view (same rules: clicks and focus only, never while a text box has focus;
+// Escape, handled above, leaves a text box). They act only while the Adjudicate view's work area is on screen.
+(() => {
+  if (window.__mactionAdjudicateKeys) return;
+  window.__mactionAdjudicateKeys = true;
+
+  const BUTTONS = {
+    a: "mx-adj-accept-a", b: "mx-adj-accept-b", s: "mx-adj-accept-s",
+    j: "mx-adj-next", n: "mx-adj-next", k: "mx-adj-prev", p: "mx-adj-prev",
+  };
+  const TEXT = { e: "mx-adj-ranking", r: "mx-adj-reason", d: "mx-adj-desc", m: "mx-adj-motion" };
+  const NOT_TEXT = ["radio", "checkbox", "button", "submit", "reset", "range", "color", "file", "image"];
+  let shownKey = null;
+
+  const byId = (id) => document.getElementById(id);
+  const shown = (el) => !!el && el.getClientRects().length > 0;
+
+  function isTextEntry(el) {
+    if (!el || !el.tagName) return false;
+    if (el.isContentEditable || el.tagName === "TEXTAREA" || el.tagName === "SELECT") return true;
+    return el.tagName === "INPUT" && !NOT_TEXT.includes((el.type || "text").toLowerCase());
+  }
+
+  function click(id) {
+    const el = byId(id);
+    if (shown(el) && !el.disabled) el.click();
+  }
+
+  function focusText(id) {
+    const el = document.querySelector(`#${id} textarea, #${id} input`);
+    if (!el) return;
+    el.focus();
+    el.scrollIntoView({ block: "nearest" });
+  }
+
+  document.addEventListener("keydown", (ev) => {
+    if (ev.defaultPrevented || ev.isComposing || isTextEntry(ev.target)) return;
+    if (!shown(byId("mx-adj-work")) || ev.altKey || ev.metaKey) return;
+    if (ev.ctrlKey) {
+      if (ev.key === "Enter") {
+        click("mx-adj-save");
+        ev.preventDefault();
+      }
+      return;
+    }
+    const key = ev.key.length === 1 ? ev.key.toLowerCase() : ev.key;
+    if (key in BUTTONS) click(BUTTONS[key]);
+    else if (key in TEXT) focusText(TEXT[key]);
+    else if (key === "g") document.querySelector("#mx-adj-guidelines .label-wrap")?.click();
+    else return;
+    ev.preventDefault();
+  }, true);
+
+  // A new case: leave any text box, back to the top. A live preview that answers for an earlier case is hidden.
+  new MutationObserver(() => {
+    const item = document.querySelector("#mx-adj-item [data-key]");
+    const key = item ? item.getAttribute("data-key") : null;
+    const preview = byId("mx-adj-preview");
+    const fragment = preview && preview.querySelector("[data-for]");
+    if (fragment && key !== null && fragment.getAttribute("data-for") !== key) preview.setAttribute("data-stale", "");
+    else if (preview) preview.removeAttribute("data-stale");
+    if (key === shownKey) return;
+    shownKey = key;
+    if (key === null) return;
+    const active = document.activeElement;
+    if (active && active !== document.body && byId("mx-adj-work")?.contains(active)) active.blur();
+    window.scrollTo({ top: 0 });
+  }).observe(document.documentElement, { childList: true, subtree: true, characterData: true, attributes: true,
+    attributeFilter: ["data-key", "data-for"] });
+})();

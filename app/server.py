@@ -2,8 +2,8 @@
 and ``serve`` (what ``maction serve`` runs).
 
 The page is the same for everyone; what a user sees is decided on the server when the page loads, from their
-roles: annotators get the Annotate view, adjudicators and maintainers their own views (placeholders for now).
-Every handler re-derives the user from the authenticated request.
+roles: annotators get the Annotate view, adjudicators the Adjudicate view, maintainers the Dashboard. Every
+handler re-derives the user from the authenticated request (and the library checks the role once more).
 """
 
 from __future__ import annotations
@@ -17,9 +17,12 @@ from typing import Any
 import gradio as gr
 from starlette.middleware import Middleware
 
+from app.adjudicate import AdjudicateHandlers
+from app.adjudicate_view import AdjudicateView, build_adjudicate_view
 from app.annotate import AnnotateHandlers
 from app.annotate_view import AnnotateView, build_annotate_view
 from app.auth import LoginGate, current_user
+from app.dashboard import DashboardHandlers, DashboardView, build_dashboard_view
 from app.guard import RequestGuard, SessionOwners
 from app.render import notice, user_badge
 from curation.project import Project
@@ -37,25 +40,12 @@ class Section:
     id: str
     title: str
     role: Role
-    placeholder: str = ""
 
 
 SECTIONS = (
     Section("annotate", "Annotate", Role.ANNOTATOR),
-    Section(
-        "adjudicate",
-        "Adjudicate",
-        Role.ADJUDICATOR,
-        "The adjudication view is coming in a later version. Until then, `maction consensus` and "
-        "`maction adjudicate --from FILE.jsonl` record decisions.",
-    ),
-    Section(
-        "dashboard",
-        "Dashboard",
-        Role.MAINTAINER,
-        "The dashboard is coming in a later version. Until then, `maction status` and "
-        "`maction agreement` report progress and agreement.",
-    ),
+    Section("adjudicate", "Adjudicate", Role.ADJUDICATOR),
+    Section("dashboard", "Dashboard", Role.MAINTAINER),
 )
 
 
@@ -93,6 +83,36 @@ def _wire_annotate(view: AnnotateView, handlers: AnnotateHandlers) -> None:
     view.resume_button.click(handlers.resume, inputs=[view.item_key], outputs=outputs, **leave)
 
 
+def _wire_adjudicate(view: AdjudicateView, handlers: AdjudicateHandlers) -> None:
+    outputs = view.outputs()
+    form = [view.item_key, *view.inputs]
+    decide = _private()
+    view.accept_a_button.click(handlers.accept_a, inputs=form, outputs=outputs, **decide)
+    view.accept_b_button.click(handlers.accept_b, inputs=form, outputs=outputs, **decide)
+    view.accept_suggestion_button.click(handlers.accept_suggestion, inputs=form, outputs=outputs, **decide)
+    view.save_button.click(handlers.save_edit, inputs=form, outputs=outputs, **decide)
+    view.next_button.click(handlers.next, inputs=[view.item_key], outputs=outputs, **decide)
+    view.previous_button.click(handlers.previous, inputs=[view.item_key], outputs=outputs, **decide)
+    view.queue.input(handlers.jump, inputs=[view.queue], outputs=outputs, **decide)
+    view.fields["ranking"].input(
+        handlers.preview,
+        inputs=[view.item_key, view.fields["ranking"]],
+        outputs=[view.preview],
+        **_private(trigger_mode="always_last"),
+    )
+
+
+def _wire_dashboard(view: DashboardView, handlers: DashboardHandlers, tabs: dict[str, gr.Tab]) -> None:
+    outputs = view.outputs()
+    view.refresh_button.click(handlers.refresh, outputs=outputs, **_private())
+    view.timer.tick(handlers.refresh, outputs=outputs, **_private())
+    # the timer runs only while the dashboard tab is open
+    tabs["dashboard"].select(handlers.opened, outputs=[*outputs, view.timer], **_private())
+    for section in SECTIONS:
+        if section.id != "dashboard":
+            tabs[section.id].select(handlers.left, outputs=[view.timer], **_private())
+
+
 @dataclass
 class MactionApp:
     """The built app: its Blocks plus handles on the parts that tests and later views need."""
@@ -101,6 +121,10 @@ class MactionApp:
     blocks: gr.Blocks
     view: AnnotateView
     annotate: AnnotateHandlers
+    adjudicate_view: AdjudicateView
+    adjudicate: AdjudicateHandlers
+    dashboard_view: DashboardView
+    dashboard: DashboardHandlers
     badge: gr.HTML
     no_access: gr.HTML
     tab_bar: gr.Tabs
@@ -120,10 +144,29 @@ class MactionApp:
         )
         if Role.ANNOTATOR in roles:
             outputs.update(self.annotate.load(request))
+        if Role.ADJUDICATOR in roles:
+            outputs.update(self.adjudicate.load(request))
+        if mine and mine[0] == "dashboard":  # otherwise it loads when its tab is opened
+            outputs.update(self.dashboard.opened(request))
         return outputs
 
     def load_outputs(self) -> list[Any]:
-        return [self.badge, self.no_access, self.tab_bar, *self.tabs.values(), *self.view.outputs()]
+        return [
+            self.badge,
+            self.no_access,
+            self.tab_bar,
+            *self.tabs.values(),
+            *self.view.outputs(),
+            *self.adjudicate_view.outputs(),
+            *self.dashboard_view.outputs(),
+            self.dashboard_view.timer,
+        ]
+
+
+def _tab(section_id: str) -> gr.Tab:
+    """The (hidden until the page loads) tab of one of the ``SECTIONS``."""
+    section = next(s for s in SECTIONS if s.id == section_id)
+    return gr.Tab(section.title, id=section.id, visible=False, elem_id=f"mx-tab-{section.id}")
 
 
 def create_app(project: Project) -> MactionApp:
@@ -136,19 +179,34 @@ def create_app(project: Project) -> MactionApp:
             logout = gr.Button("Log out", size="sm", elem_id="mx-logout", scale=0, min_width=90)
         no_access = gr.HTML("", visible=False, elem_id="mx-no-access")
         tabs: dict[str, gr.Tab] = {}
-        view: AnnotateView | None = None
         with gr.Tabs(elem_id="mx-tabs") as tab_bar:
-            for section in SECTIONS:
-                with gr.Tab(section.title, id=section.id, visible=False, elem_id=f"mx-tab-{section.id}") as tab:
-                    if section.id == "annotate":
-                        view = build_annotate_view(project)
-                    else:
-                        gr.Markdown(section.placeholder)
-                tabs[section.id] = tab
-        assert view is not None
+            with _tab("annotate") as tabs["annotate"]:
+                view = build_annotate_view(project)
+            with _tab("adjudicate") as tabs["adjudicate"]:
+                adjudicate_view = build_adjudicate_view(project)
+            with _tab("dashboard") as tabs["dashboard"]:
+                dashboard_view = build_dashboard_view()
+        assert [section.id for section in SECTIONS] == list(tabs)
         handlers = AnnotateHandlers(project, view)
+        adjudicate = AdjudicateHandlers(project, adjudicate_view)
+        dashboard = DashboardHandlers(project, dashboard_view)
         _wire_annotate(view, handlers)
-        app = MactionApp(project, blocks, view, handlers, badge, no_access, tab_bar, tabs)
+        _wire_adjudicate(adjudicate_view, adjudicate)
+        _wire_dashboard(dashboard_view, dashboard, tabs)
+        app = MactionApp(
+            project,
+            blocks,
+            view,
+            handlers,
+            adjudicate_view,
+            adjudicate,
+            dashboard_view,
+            dashboard,
+            badge,
+            no_access,
+            tab_bar,
+            tabs,
+        )
         blocks.load(app.on_load, outputs=app.load_outputs(), **_private())
         logout.click(handlers.release, inputs=[view.item_key], outputs=[], **_private()).then(
             None, js="() => { window.location.href = 'logout'; }"

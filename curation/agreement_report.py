@@ -93,7 +93,7 @@ def plot_per_action(report: AgreementReport) -> Figure:
         if k is None:
             ax.text(i - 0.2, 0.02, "n/a", ha="center", fontsize=7, rotation=90)
     ax.set_xticks(list(x), [a.value.replace("Move ", "") for a in ACTIONS], rotation=20, fontsize=8)
-    ax.set_ylim(min(0.0, *(v for v in kappas + ac1s if v is not None)) - 0.05, 1.05)
+    ax.set_ylim(min([0.0, *(v for v in kappas + ac1s if v is not None)]) - 0.05, 1.05)
     ax.axhline(0, color="black", linewidth=0.6)
     ax.set_ylabel("agreement on inclusion")
     ax.set_title("Per-action agreement (slot A vs slot B)")

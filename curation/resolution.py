@@ -192,17 +192,28 @@ def record_decision(
     kind: DecisionKind | str,
     by: str,
     require_role: bool = True,
+    expected_decisions: int | None = None,
 ) -> dict[str, Any]:
-    """Store a human decision for one item (the app checks the adjudicator role; so does this)."""
+    """Store a human decision for one item (the app checks the adjudicator role; so does this).
+
+    ``expected_decisions`` is how many decisions the item had when the decider looked at it; if someone
+    decided meanwhile, nothing is stored (checked inside the write transaction, so two people deciding at
+    once cannot both win silently).
+    """
     kind = DecisionKind(kind)
+    now = datetime.now(UTC)
     with project.db.write() as conn:
         if require_role:
             _require_decider(conn, by)
-        if item_rows.get_item(conn, item_id) is None:
+        if not annotation_rows.lock_item(conn, item_id):
             raise ValidationFailed(f"no item {item_id!r}")
+        if expected_decisions is not None:
+            current = len(curation_rows.decision_history(conn, item_id))
+            if current != expected_decisions:
+                raise ValidationFailed("someone decided this item meanwhile; open it again")
         values = _decision_values(curation_rows.get_consensus(conn, item_id), data, kind, by)
-        curation_rows.add_decision(conn, item_id, values, datetime.now(UTC))
-    return values
+        curation_rows.add_decision(conn, item_id, values, now)
+    return values | {"decided_at": now}
 
 
 @dataclass
@@ -269,8 +280,14 @@ def adjudication_queue(project: Project, user: str) -> list[dict[str, Any]]:
         _require_adjudicator(conn, user)
         consensus = curation_rows.list_consensus(conn)
         decided = curation_rows.current_decisions(conn)
-        positions = {i.id: i.position for i in item_rows.list_items(conn)}
-    waiting = [c for item, c in consensus.items() if c["tier"] in TIER_ORDER and item not in decided]
+        listed = item_rows.list_items(conn)
+    positions = {i.id: i.position for i in listed}
+    names = {i.id: i.file_name for i in listed}
+    waiting = [
+        c | {"file_name": names.get(item, "")}
+        for item, c in consensus.items()
+        if c["tier"] in TIER_ORDER and item not in decided
+    ]
     waiting.sort(key=lambda c: (TIER_ORDER.index(c["tier"]), positions.get(c["item"], 0)))
     return waiting
 

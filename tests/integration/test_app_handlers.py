@@ -127,7 +127,7 @@ def test_annotator_sees_only_the_annotate_view(app: MactionApp) -> None:
 
 
 @pytest.mark.parametrize("name", ["maintainer", "adjudicator"])
-def test_other_roles_get_their_placeholder_and_no_item(app: MactionApp, project: Project, name: str) -> None:
+def test_other_roles_get_their_own_tab_and_no_annotate_item(app: MactionApp, project: Project, name: str) -> None:
     out = app.on_load(request(name))
     mine = "dashboard" if name == "maintainer" else "adjudicate"
     assert not visible(out[app.tabs["annotate"]])

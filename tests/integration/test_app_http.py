@@ -18,27 +18,33 @@ from app.client import AppClient, AppClientError
 from curation import assignment
 from curation.ingest import ingest
 from curation.project import Project
+from curation.resolution import adjudication_case, adjudication_queue, resolved_records, run_consensus
+from curation.storage import items as item_rows
 from curation.synth import synthesize
 from curation.users import add_user
+from schemas import Submission
 from schemas.config import ProjectConfig
 from tests.browser.live_server import REPO, LiveServer, live_server
 from tests.builders import PASSWORD, submission
 
 B_SUBMITTED = "B-SECRET-SUBMITTED-7731"
 B_DRAFT = "B-SECRET-DRAFT-4410"
+PAIR_SECRETS = {"annotator2": "PAIR-SECRET-OF-B-2208", "annotator3": "PAIR-SECRET-OF-C-6150"}
 
 
 @pytest.fixture(scope="module")
 def served(tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[LiveServer, Path, dict[str, str]]]:
     root = tmp_path_factory.mktemp("http")
     scenes = root / "scenes"
-    synthesize(scenes, 4, seed=11)
+    synthesize(scenes, 5, seed=11)
     config = ProjectConfig()
     config.server.max_failed_logins = 3
     project = Project.init(root / "proj", config)
     ingest(project, [scenes / "images"], metadata=scenes / "metadata.csv")
     for name, role in [("annotator1", "annotator"), ("annotator2", "annotator"), ("maintainer", "maintainer")]:
         add_user(project, name, [role], PASSWORD)
+    add_user(project, "annotator3", ["annotator"], PASSWORD)
+    add_user(project, "adjudicator", ["adjudicator"], PASSWORD)
     add_user(project, "victim", ["annotator"], PASSWORD)
     # B's work before the server starts: one submitted item, one draft in progress.
     first = assignment.next_item_for(project, "annotator2")
@@ -49,6 +55,15 @@ def served(tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[LiveServe
     assert second is not None
     assignment.save_draft(project, "annotator2", second.item.id, {"form": {"scene_description": B_DRAFT}})
     items = {"submitted": first.item.id, "draft": second.item.id}
+    # A disagreement waiting for the adjudicator: B and a third annotator on the last item.
+    with project.db.read() as conn:
+        pair = item_rows.list_items(conn)[-1].id
+    for name, ranking in (("annotator2", ["Stop"]), ("annotator3", ["Move forward", "Turn left"])):
+        text = PAIR_SECRETS[name]
+        answer = Submission(scene_description=text, motion_prediction=text, comment=text, ranking=ranking)
+        assignment.submit(project, name, pair, answer)
+    run_consensus(project)
+    items["pair"] = pair
     project.close()
     with live_server(root / "proj", root / "server") as server:
         yield server, root / "proj", items
@@ -268,3 +283,103 @@ def test_two_annotators_over_http_stay_blind(served: tuple[LiveServer, Path, dic
     with Project.open(project_dir) as project:
         mine = [assignment.my_annotation(project, "annotator1", i) for i in items.values()]
         assert any(m is not None and m.scene_description == "A-SECRET-HTTP" for m in mine)
+
+
+# ------------------------------------------------------------------------------------------------ adjudicate
+
+
+ADJUDICATE_EVENTS = {
+    "accept_a",
+    "accept_b",
+    "accept_suggestion",
+    "save_edit",
+    "next",
+    "previous",
+    "jump",
+    "preview",
+}
+DASHBOARD_EVENTS = {"refresh", "opened", "left"}
+
+
+def pair_state(project_dir: Path, pair: str) -> tuple[list[Any], int, list[str]]:
+    """The pair item's decisions, the queue length and the resolved item ids (read through the library)."""
+    with Project.open(project_dir) as project:
+        decisions = adjudication_case(project, "adjudicator", pair)["decisions"]
+        queue = adjudication_queue(project, "adjudicator")
+        resolved = [r.item.id for r in resolved_records(project)]
+    return decisions, len(queue), resolved
+
+
+def _forged_decision_value(component: dict[str, Any], case_key: str, pair: str) -> Any:
+    """An input value that names the waiting case, of a type the component accepts where possible."""
+    elem_id = component.get("props", {}).get("elem_id")
+    if elem_id == "mx-adj-key":
+        return case_key
+    if elem_id == "mx-adj-queue":
+        return pair
+    if elem_id == "mx-adj-ranking":
+        return "1.Stop"
+    if component.get("type") == "textbox":
+        return "forged decision by adjudicator"
+    return _hostile_value(component, {"draft": pair, "submitted": pair}, "draft")
+
+
+@pytest.mark.parametrize("name", ["annotator1", "annotator3", "maintainer"])
+def test_no_event_gives_others_the_adjudicators_view(
+    served: tuple[LiveServer, Path, dict[str, str]], name: str
+) -> None:
+    server, project_dir, items = served
+    pair = items["pair"]
+    before = pair_state(project_dir, pair)
+    assert before[0] == [] and before[1] == 1
+    case_key = f"{pair}:0:1:1"
+    seen: list[str] = []
+    with logged_in(server, name) as caller:
+        components = {c["id"]: c for c in caller.config["components"]}
+        events = caller.events()
+        assert {e.api_name for e in events} >= ADJUDICATE_EVENTS | DASHBOARD_EVENTS
+        sessions = [caller.session_hash] + ([f"second-session-of-{name}"] if name != "maintainer" else [])
+        for session in sessions:  # the maintainer's dashboard events are slow: one session is enough
+            seen.append(json.dumps(caller.call(caller.event("on_load").fn_index, [], session_hash=session)))
+            for event in events:
+                data = [_forged_decision_value(components[i], case_key, pair) for i in event.inputs]
+                try:
+                    seen.append(json.dumps(caller.call(event.fn_index, data, session_hash=session)))
+                except AppClientError as e:
+                    seen.append(str(e))
+    others = [text for owner, text in PAIR_SECRETS.items() if owner != name]
+    assert [t for t in others if any(t in s for s in seen)] == []
+    assert pair_state(project_dir, pair) == before  # no decision recorded, the item still waits
+
+
+def test_the_adjudicator_decides_over_http(served: tuple[LiveServer, Path, dict[str, str]]) -> None:
+    server, project_dir, items = served
+    with logged_in(server, "adjudicator") as judge:
+        shown = json.dumps(judge.run("on_load"))
+        assert all(text in shown for text in PAIR_SECRETS.values())  # both annotations, side by side
+        assert items["pair"] in judge.value("mx-adj-key")
+        judge.run("save_edit", {"mx-adj-ranking": "1.Turn left 2.Stop"})
+        assert "needs a reason" in judge.value("mx-adj-message")
+        assert items["pair"] in judge.value("mx-adj-key")  # still on the same item
+        judge.run("save_edit", {"mx-adj-ranking": "turn left, stop", "mx-adj-reason": "a person blocks the way"})
+        assert "Saved: saved an edit" in judge.value("mx-adj-message")
+        assert "Nothing is waiting" in json.dumps(judge.values[judge.component_id("mx-adj-done")])
+    decisions, waiting, resolved = pair_state(project_dir, items["pair"])
+    assert [(d["kind"], d["ranking"], d["reason"], d["decided_by"]) for d in decisions] == [
+        ("edit", ["Turn left", "Stop"], "a person blocks the way", "adjudicator")
+    ]
+    assert waiting == 0 and items["pair"] in resolved
+
+
+def test_the_maintainer_gets_the_dashboard_over_http(served: tuple[LiveServer, Path, dict[str, str]]) -> None:
+    server, _project_dir, _items = served
+    with logged_in(server, "maintainer") as boss:
+        boss.run("on_load")
+        tiles = boss.value("mx-dash-progress")
+        assert '<div class="mx-tile-value">5</div><div class="mx-tile-label">items</div>' in tiles
+        plot = boss.value("mx-plot-per_action")
+        assert plot["type"] == "matplotlib" and plot["plot"].startswith("data:image/png;base64,")
+        assert not any(text in json.dumps(boss.values) for text in PAIR_SECRETS.values())
+    with logged_in(server, "adjudicator") as judge:
+        refused = json.dumps(judge.run("refresh"))
+        assert "maintainer role" in refused and "mx-tile" not in refused

@@ -202,3 +202,38 @@ def test_test_size_parsing_and_rounding():
     for bad in ("abc", "0", "1.5", "-3"):
         with pytest.raises(SplitError):
             parse_test_size(bad)
+
+
+def test_a_decision_made_meanwhile_is_not_silently_overwritten(project):
+    run_consensus(project)
+    item = project.ids[9]
+    first = record_decision(
+        project, item, {"ranking": ["Stop"], "reason": "r1"}, kind="edit", by="judge", expected_decisions=0
+    )
+    assert first["decided_at"] is not None
+    with pytest.raises(ValidationFailed, match="meanwhile"):
+        record_decision(
+            project,
+            item,
+            {"ranking": ["Turn left"], "reason": "r2"},
+            kind="edit",
+            by="judge",
+            expected_decisions=0,
+        )
+    assert {r.item.id: r for r in resolved_records(project)}[item].ranking.names == ["Stop"]
+
+
+def test_queue_entries_name_the_file(project):
+    run_consensus(project)
+    queue = adjudication_queue(project, "judge")
+    assert all(entry["file_name"].startswith("scene_") for entry in queue)
+
+
+def test_agreement_plots_draw_for_an_empty_project(tmp_path):
+    from curation.agreement_report import plot_cooccurrence, plot_per_action, plot_set_sizes, project_agreement
+
+    empty = project_with_items(tmp_path / "empty", n_items=2, annotators=1)
+    report = project_agreement(empty, bootstrap=0)
+    for plot in (plot_per_action, plot_cooccurrence, plot_set_sizes):
+        assert plot(report).axes
+    empty.close()
