@@ -20,7 +20,15 @@ import gradio as gr
 from app.adjudicate_view import DECISION_FIELDS, AdjudicateView
 from app.auth import current_user, has_role
 from app.display import try_display_copy
-from app.form import CROWD_CHOICES, ENVIRONMENT_CHOICES, OBSTACLE_CHOICES, FormError, _choice, _count, _text
+from app.form import (
+    CROWD_CHOICES,
+    ENVIRONMENT_CHOICES,
+    OBSTACLE_CHOICES,
+    FormError,
+    form_choice,
+    form_count,
+    form_text,
+)
 from app.render import (
     annotation_card,
     case_header,
@@ -89,18 +97,18 @@ class DecisionForm:
             raise FormError(f"expected {len(DECISION_FIELDS)} form values, got {len(values)}")
         raw = dict(zip(DECISION_FIELDS, values, strict=True))
         attributes = {
-            "environment": _choice(raw["environment"], ENVIRONMENT_CHOICES),
-            "crowd_density": _choice(raw["crowd_density"], CROWD_CHOICES),
-            "route_options": _count(raw["route_options"], "route options"),
-            "influential_pedestrians": _count(raw["influential_pedestrians"], "influential pedestrians"),
-            "static_obstacles": _choice(raw["static_obstacles"], OBSTACLE_CHOICES),
+            "environment": form_choice(raw["environment"], ENVIRONMENT_CHOICES),
+            "crowd_density": form_choice(raw["crowd_density"], CROWD_CHOICES),
+            "route_options": form_count(raw["route_options"], "route options"),
+            "influential_pedestrians": form_count(raw["influential_pedestrians"], "influential pedestrians"),
+            "static_obstacles": form_choice(raw["static_obstacles"], OBSTACLE_CHOICES),
         }
         return cls(
-            ranking=_text(raw["ranking"]),
-            scene_description=_text(raw["scene_description"]),
-            motion_prediction=_text(raw["motion_prediction"]),
+            ranking=form_text(raw["ranking"]),
+            scene_description=form_text(raw["scene_description"]),
+            motion_prediction=form_text(raw["motion_prediction"]),
             attributes=attributes,
-            reason=_text(raw["reason"]),
+            reason=form_text(raw["reason"]),
         )
 
     def decision_data(self) -> dict[str, Any]:
@@ -300,7 +308,7 @@ class AdjudicateHandlers:
         if self.adjudicator(request) is None:
             return {self.view.preview: ""}
         try:
-            text = _text(ranking)
+            text = form_text(ranking)
         except FormError as e:
             return {self.view.preview: notice(str(e), "error")}
         return {self.view.preview: decision_preview(parse_ranking(text) if text.strip() else None, key)}

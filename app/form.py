@@ -123,23 +123,23 @@ class FormValues:
         if len(values) != len(FIELD_NAMES):
             raise FormError(f"expected {len(FIELD_NAMES)} form values, got {len(values)}")
         raw = dict(zip(FIELD_NAMES, values, strict=True))
-        judgements = tuple(_choice(raw[f"judgement_{a.id}"], [j.value for j in Judgement]) for a in ACTIONS)
+        judgements = tuple(form_choice(raw[f"judgement_{a.id}"], [j.value for j in Judgement]) for a in ACTIONS)
         return cls(
-            scene_description=_text(raw["scene_description"]),
-            motion_prediction=_text(raw["motion_prediction"]),
+            scene_description=form_text(raw["scene_description"]),
+            motion_prediction=form_text(raw["motion_prediction"]),
             judgements=judgements,
-            forward_first=_choice(raw["forward_first"], SIDES) or "right",
-            turn_first=_choice(raw["turn_first"], SIDES) or "right",
+            forward_first=form_choice(raw["forward_first"], SIDES) or "right",
+            turn_first=form_choice(raw["turn_first"], SIDES) or "right",
             override=bool(raw["override"]),
-            override_ranking=_text(raw["override_ranking"]),
-            override_reason=_text(raw["override_reason"]),
-            environment=_choice(raw["environment"], ENVIRONMENT_CHOICES),
-            crowd_density=_choice(raw["crowd_density"], CROWD_CHOICES),
-            route_options=_count(raw["route_options"], "route options"),
-            influential_pedestrians=_count(raw["influential_pedestrians"], "influential pedestrians"),
-            static_obstacles=_choice(raw["static_obstacles"], OBSTACLE_CHOICES),
+            override_ranking=form_text(raw["override_ranking"]),
+            override_reason=form_text(raw["override_reason"]),
+            environment=form_choice(raw["environment"], ENVIRONMENT_CHOICES),
+            crowd_density=form_choice(raw["crowd_density"], CROWD_CHOICES),
+            route_options=form_count(raw["route_options"], "route options"),
+            influential_pedestrians=form_count(raw["influential_pedestrians"], "influential pedestrians"),
+            static_obstacles=form_choice(raw["static_obstacles"], OBSTACLE_CHOICES),
             unsure=bool(raw["unsure"]),
-            comment=_text(raw["comment"]),
+            comment=form_text(raw["comment"]),
         )
 
     def as_inputs(self) -> list[Any]:
@@ -249,7 +249,7 @@ _NAMES = frozenset(FIELD_NAMES)
 assert {f.name for f in fields(FormValues)} - {"judgements"} <= _NAMES
 
 
-def _text(value: Any) -> str:
+def form_text(value: Any) -> str:
     if value is None:
         return ""
     if not isinstance(value, str):
@@ -259,11 +259,11 @@ def _text(value: Any) -> str:
     return value
 
 
-def _choice(value: Any, choices: Sequence[str]) -> str | None:
+def form_choice(value: Any, choices: Sequence[str]) -> str | None:
     return value if isinstance(value, str) and value in choices else None
 
 
-def _count(value: Any, what: str) -> int | None:
+def form_count(value: Any, what: str) -> int | None:
     if value is None or value == "":
         return None
     if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
