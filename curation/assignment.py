@@ -54,6 +54,14 @@ def _annotator(project: Project, user: User | str, conn: Any = None) -> str:
     return name
 
 
+def _lock_for(project: Project, conn: Any, user: User | str, item_id: str) -> str:
+    """Check the annotator, then lock the item for this transaction; returns the annotator's name."""
+    name = _annotator(project, user, conn)
+    if not rows.lock_item(conn, item_id):
+        raise AssignmentError(f"no item {item_id!r}")
+    return name
+
+
 def _lease_until(project: Project, now: datetime) -> datetime:
     return now + timedelta(minutes=project.config.assignment.lease_minutes)
 
@@ -88,9 +96,7 @@ def open_item(project: Project, user: User | str, item_id: str) -> WorkItem:
     """Open one of the annotator's own items again (e.g. "back to my previous item"). Renews the lease."""
     now = _now()
     with project.db.write() as conn:
-        name = _annotator(project, user, conn)
-        if not rows.lock_item(conn, item_id):
-            raise AssignmentError(f"no item {item_id!r}")
+        name = _lock_for(project, conn, user, item_id)
         own = rows.get_row(conn, item_id, name)
         if own is None:
             raise AssignmentError("you can only reopen items you have worked on")
@@ -110,9 +116,7 @@ def save_draft(project: Project, user: User | str, item_id: str, draft: dict[str
     """Keep the unsaved form state (any JSON-able dict). Returns the commit time. Renews the lease."""
     now = _now()
     with project.db.write() as conn:
-        name = _annotator(project, user, conn)
-        if not rows.lock_item(conn, item_id):
-            raise AssignmentError(f"no item {item_id!r}")
+        name = _lock_for(project, conn, user, item_id)
         row = rows.get_row(conn, item_id, name)
         if row is None and rows.submitted_count(conn, item_id) >= project.config.assignment.overlap:
             raise ItemFull("this item already has all its annotations; open the next one")
@@ -179,9 +183,7 @@ def _submit_in(
     started_at: datetime | None,
 ) -> Annotation:
     now = _now()
-    name = _annotator(project, user, conn)
-    if not rows.lock_item(conn, item_id):
-        raise AssignmentError(f"no item {item_id!r}")
+    name = _lock_for(project, conn, user, item_id)
     row = rows.get_row(conn, item_id, name)
     already_submitted = row is not None and row.status == rows.SUBMITTED
     if not already_submitted and rows.submitted_count(conn, item_id) >= project.config.assignment.overlap:
@@ -216,9 +218,7 @@ def skip(project: Project, user: User | str, item_id: str, reason: str) -> Annot
         raise ValidationFailed("skipping needs a reason (e.g. 'image too dark')")
     now = _now()
     with project.db.write() as conn:
-        name = _annotator(project, user, conn)
-        if not rows.lock_item(conn, item_id):
-            raise AssignmentError(f"no item {item_id!r}")
+        name = _lock_for(project, conn, user, item_id)
         row = rows.get_row(conn, item_id, name)
         if row is not None and row.status == rows.SUBMITTED:
             raise AssignmentError("this item is already submitted; edit it instead of skipping it")

@@ -60,6 +60,13 @@ def add_user(project: Project, name: str, roles: Iterable[str | Role], password:
     return user
 
 
+def _require_active(conn, name: str) -> User:  # type: ignore[no-untyped-def]
+    user = user_rows.get_user(conn, name)
+    if user is None or not user.roles:
+        raise UserError(f"no user named {name!r}")
+    return user
+
+
 def ensure_annotator(conn, name: str) -> None:  # type: ignore[no-untyped-def]
     """Inside a write transaction: create ``name`` as a password-less annotator if unknown (imports)."""
     if not user_rows.user_exists(conn, _check_name(name)):
@@ -82,18 +89,14 @@ def get_user(project: Project, name: str) -> User:
 def set_password(project: Project, name: str, password: str) -> None:
     hashed = hash_password(password)
     with project.db.write() as conn:
-        user = user_rows.get_user(conn, name)
-        if user is None or not user.roles:
-            raise UserError(f"no user named {name!r}")
+        _require_active(conn, name)
         user_rows.update_user(conn, name, password_hash=hashed)
 
 
 def set_roles(project: Project, name: str, roles: Iterable[str | Role]) -> User:
     role_set = parse_roles(roles)
     with project.db.write() as conn:
-        user = user_rows.get_user(conn, name)
-        if user is None or not user.roles:
-            raise UserError(f"no user named {name!r}")
+        _require_active(conn, name)
         user_rows.update_user(conn, name, roles=role_set)
         updated = user_rows.get_user(conn, name)
     assert updated is not None
@@ -103,9 +106,7 @@ def set_roles(project: Project, name: str, roles: Iterable[str | Role]) -> User:
 def remove_user(project: Project, name: str) -> None:
     """Deactivate: the user can no longer log in and holds no role, but their annotations stay (history)."""
     with project.db.write() as conn:
-        user = user_rows.get_user(conn, name)
-        if user is None or not user.roles:
-            raise UserError(f"no user named {name!r}")
+        _require_active(conn, name)
         user_rows.update_user(conn, name, active=False)
 
 
