@@ -1,6 +1,29 @@
 // Keyboard shortcuts of the Annotate view. Loaded once into the page <head>; it only clicks, focuses and sets
 // the Gradio components found by their elem_id ("mx-…"), so the server sees ordinary user input.
 // No shortcut fires while a text box has focus: Escape leaves the text box first.
+// Helpers shared by both views' shortcuts (defined once per page).
+window.mactionDom = window.mactionDom || (() => {
+  const NOT_TEXT = ["radio", "checkbox", "button", "submit", "reset", "range", "color", "file", "image"];
+  const byId = (id) => document.getElementById(id);
+  const shown = (el) => !!el && el.getClientRects().length > 0;
+  function isTextEntry(el) {
+    if (!el || !el.tagName) return false;
+    if (el.isContentEditable || el.tagName === "TEXTAREA" || el.tagName === "SELECT") return true;
+    return el.tagName === "INPUT" && !NOT_TEXT.includes((el.type || "text").toLowerCase());
+  }
+  function click(id) {
+    const el = byId(id);
+    if (shown(el) && !el.disabled) el.click();
+  }
+  function focusText(id) {
+    const el = document.querySelector(`#${id} textarea, #${id} input`);
+    if (!el) return;
+    el.focus();
+    el.scrollIntoView({ block: "nearest" });
+  }
+  return { byId, shown, isTextEntry, click, focusText };
+})();
+
 (() => {
   if (window.__mactionKeys) return;
   window.__mactionKeys = true;
@@ -10,18 +33,10 @@
   const ACTION_ROWS = 6;
   const JUDGEMENTS = { e: "excluded", u: "uncomfortable", c: "comfortable" };
   const TEXT = { d: "mx-desc", m: "mx-motion", o: "mx-comment", k: "mx-skip-reason" };
-  const NOT_TEXT = ["radio", "checkbox", "button", "submit", "reset", "range", "color", "file", "image"];
   let row = 0;
   let shownItem = null;
 
-  const byId = (id) => document.getElementById(id);
-  const shown = (el) => !!el && el.getClientRects().length > 0;
-
-  function isTextEntry(el) {
-    if (!el || !el.tagName) return false;
-    if (el.isContentEditable || el.tagName === "TEXTAREA" || el.tagName === "SELECT") return true;
-    return el.tagName === "INPUT" && !NOT_TEXT.includes((el.type || "text").toLowerCase());
-  }
+  const { byId, shown, isTextEntry, click, focusText } = window.mactionDom;
 
   function markRow() {
     ROWS.forEach((id, index) => {
@@ -32,11 +47,6 @@
     });
     const active = byId(ROWS[row]);
     if (active) active.scrollIntoView({ block: "nearest" });
-  }
-
-  function click(id) {
-    const el = byId(id);
-    if (shown(el)) el.click();
   }
 
   // Gradio's own state of a choice is in aria-checked (the DOM "checked" flag can lag behind it).
@@ -77,13 +87,6 @@
   function toggleBox(id) {
     const box = document.querySelector(`#${id} input[type=checkbox]`);
     if (box) box.click();
-  }
-
-  function focusText(id) {
-    const el = document.querySelector(`#${id} textarea, #${id} input`);
-    if (!el) return;
-    el.focus();
-    el.scrollIntoView({ block: "nearest" });
   }
 
   function openOverride() {
@@ -168,29 +171,9 @@
     j: "mx-adj-next", n: "mx-adj-next", k: "mx-adj-prev", p: "mx-adj-prev",
   };
   const TEXT = { e: "mx-adj-ranking", r: "mx-adj-reason", d: "mx-adj-desc", m: "mx-adj-motion" };
-  const NOT_TEXT = ["radio", "checkbox", "button", "submit", "reset", "range", "color", "file", "image"];
   let shownKey = null;
 
-  const byId = (id) => document.getElementById(id);
-  const shown = (el) => !!el && el.getClientRects().length > 0;
-
-  function isTextEntry(el) {
-    if (!el || !el.tagName) return false;
-    if (el.isContentEditable || el.tagName === "TEXTAREA" || el.tagName === "SELECT") return true;
-    return el.tagName === "INPUT" && !NOT_TEXT.includes((el.type || "text").toLowerCase());
-  }
-
-  function click(id) {
-    const el = byId(id);
-    if (shown(el) && !el.disabled) el.click();
-  }
-
-  function focusText(id) {
-    const el = document.querySelector(`#${id} textarea, #${id} input`);
-    if (!el) return;
-    el.focus();
-    el.scrollIntoView({ block: "nearest" });
-  }
+  const { byId, shown, isTextEntry, click, focusText } = window.mactionDom;
 
   document.addEventListener("keydown", (ev) => {
     if (ev.defaultPrevented || ev.isComposing || isTextEntry(ev.target)) return;
