@@ -15,21 +15,21 @@ from schemas.annotation import Item, SceneAttributes
 PASSWORD = "correct horse battery staple"
 
 
-def fake_item(index: int, **extra: Any) -> Item:
-    """An item row without a media file (for assignment tests that never look at pixels)."""
-    sha = hashlib.sha256(f"item-{index}".encode()).hexdigest()
-    return Item(
-        id=sha[:16],
-        sha256=sha,
-        file_name=f"scene_{index:05d}.jpg",
-        media_path=f"{sha[:2]}/{sha}.jpg",
-        width=640,
-        height=480,
-        source="synthetic",
-        sequence_id=f"seq_{index // 5:04d}",
-        frame_index=index % 5,
-        **extra,
-    )
+def fake_item(index: int, *, seed: str = "item", **overrides: Any) -> Item:
+    """An item row without a media file (for tests that never look at pixels); any field can be overridden."""
+    sha = hashlib.sha256(f"{seed}-{index}".encode()).hexdigest()
+    fields: dict[str, Any] = {
+        "id": sha[:16],
+        "sha256": sha,
+        "file_name": f"scene_{index:05d}.jpg",
+        "media_path": f"{sha[:2]}/{sha}.jpg",
+        "width": 640,
+        "height": 480,
+        "source": "synthetic",
+        "sequence_id": f"seq_{index // 5:04d}",
+        "frame_index": index % 5,
+    }
+    return Item(**(fields | overrides))
 
 
 def project_with_items(root: Path, n_items: int, annotators: int = 2, **config: Any) -> Project:

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import hashlib
 import re
 from collections import Counter
 from importlib.resources import files
@@ -16,9 +15,10 @@ from huggingface_hub import DatasetCard
 from curation.export import DatasetStats, ExportError, render_card
 from curation.export.card import size_category
 from curation.prompts import SYSTEM_PROMPT_VARIANTS, system_prompt
-from schemas import ACTIONS, Action, Item, Ranking, SceneAttributes
+from schemas import ACTIONS, Action, Ranking, SceneAttributes
 from schemas.config import ProjectConfig
 from schemas.records import ConsensusTier, DecisionKind, ResolvedRecord
+from tests.builders import fake_item
 
 RANKINGS = (
     (Action.MOVE_FORWARD, Action.STOP),
@@ -34,16 +34,13 @@ DIFFICULTIES = ("easy", "medium", "difficult", "medium", "easy")
 def make_records(n: int = 17) -> list[ResolvedRecord]:
     records = []
     for i in range(n):
-        sha = hashlib.sha256(f"card-{i}".encode()).hexdigest()
-        item = Item(
-            id=sha[:16],
-            sha256=sha,
+        item = fake_item(
+            i,
+            seed="card",
             file_name=f"f{i}.jpg",
-            media_path=f"{sha[:2]}/{sha}.jpg",
-            width=640,
-            height=480,
             source="own",
             sequence_id=f"s{i // 4}",
+            frame_index=None,
             position=i,
         )
         tier = (ConsensusTier.AUTO, ConsensusTier.AUTO, ConsensusTier.REVIEW, ConsensusTier.ADJUDICATE)[i % 4]
